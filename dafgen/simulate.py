@@ -1,0 +1,135 @@
+"""Direct time integration of Eq. (1): the independent cross-check of the DAF method.
+
+The vehicle starts at rest (z = ż = 0) with its first contact at the pothole's start at
+t = 0; contact i enters at l_i/v and leaves at (l_i + b)/v. The road under contact i is
+r_i(t) = −depth·r̃((v t − l_i)/b) with ṙ_i = −depth·(v/b)·r̃′(·), from the shape module's own
+``shape`` and ``slope``. The input is only piecewise smooth (r̃′ may jump at the edges), so
+the integration restarts at every entry and exit time; inside each segment every contact is
+either wholly on the pothole or wholly off it. F_c(t) is Eq. (2).
+
+Units: depth, width, axle positions m; speed m/s; times s; forces N.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from dafgen.response import resolve_shape
+from dafgen.vehicle import _finite_array, _positive
+
+__all__ = ["simulate", "Simulation"]
+
+_EDGE = 1e-15  # keep ξ strictly inside [0, 1] on a segment that is on the pothole
+
+
+class Simulation(NamedTuple):
+    """Result of :func:`simulate`."""
+
+    t: np.ndarray
+    """Times [s] measured from T_p (when the last contact leaves the pothole), shape (N,)."""
+    force: np.ndarray
+    """Dynamic contact forces F_c [N] of Eq. (2), shape (N, m)."""
+    passage_time: float
+    """T_p = (b + l_m)/v [s]."""
+
+
+def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_eval=None,
+             rtol=1e-12, atol=None, method="DOP853"):
+    """Integrate Eq. (1) over one pothole and the free vibration after it.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Must have been built from matrices (not :meth:`Vehicle.from_modal`).
+    shape : str or module
+        Library shape name or a DAF module with ``shape(xi)`` and ``slope(xi)``.
+    depth, width, speed : float
+        Depth [m] (> 0 a depression: r = −depth·r̃), width b > 0 [m], speed v > 0 [m/s].
+    t_after : float
+        Duration [s] simulated after T_p.
+    n_points : int
+        Number of output times, evenly spaced on [0, t_after] (ignored if ``t_eval``).
+    t_eval : array_like, optional
+        Output times [s] ≥ 0, measured from T_p, increasing.
+    rtol, atol : float
+        solve_ivp tolerances; ``atol`` defaults to 1e-14 × the state scale (|depth| for
+        displacements, |depth|·max(v/b, max|λ|) for velocities).
+    method : str
+        solve_ivp method (default DOP853, 8th order).
+
+    Returns
+    -------
+    Simulation(t, force, passage_time): t [s] from T_p, force (len(t), m) [N].
+    """
+    mats = vehicle.matrices
+    if mats is None:
+        raise ValueError("simulate needs the vehicle's matrices; a Vehicle.from_modal vehicle "
+                         "has only modal data")
+    mod = resolve_shape(shape, need=("shape", "slope"))
+    depth = float(_finite_array("depth", depth))
+    b = float(_positive("width", width))
+    v = float(_positive("speed", speed))
+    t_after = float(_finite_array("t_after", t_after))
+    if t_after < 0:
+        raise ValueError("t_after must be ≥ 0 s")
+    M, S, Ki, Ci = mats["M"], mats["contact"], mats["K_int"], mats["C_int"]
+    K, C = vehicle.K, vehicle.C
+    n, m = M.shape[0], S.shape[0]
+    l_pos = vehicle.axle_positions
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
+    Bk = np.vstack([np.zeros((n, m)), Minv @ S.T @ Ki])
+    Bc = np.vstack([np.zeros((n, m)), Minv @ S.T @ Ci])
+    T_p = (b + l_pos[-1]) / v
+
+    def road(t, on):
+        """r_i(t), ṙ_i(t) for the contacts flagged ``on`` (the others are 0)."""
+        xi = np.clip((v * t - l_pos) / b, _EDGE, 1.0 - _EDGE)
+        r = np.where(on, -depth * np.asarray(mod.shape(xi), dtype=float), 0.0)
+        rdot = np.where(on, -depth * (v / b) * np.asarray(mod.slope(xi), dtype=float), 0.0)
+        return r, rdot
+
+    lam_max = np.max(np.abs(vehicle.eigenvalues))
+    if atol is None:
+        dscale = max(abs(depth), np.finfo(float).tiny)
+        atol = 1e-14 * dscale * np.r_[np.ones(n), np.full(n, max(v / b, lam_max))]
+
+    edges = np.unique(np.r_[0.0, l_pos / v, (l_pos + b) / v, T_p])
+    edges = edges[edges <= T_p]
+    y = np.zeros(2 * n)
+    for ta, tb in zip(edges[:-1], edges[1:], strict=True):
+        if tb - ta <= 0:
+            continue
+        mid = 0.5 * (ta + tb)
+        on = (v * mid >= l_pos) & (v * mid <= l_pos + b)
+
+        def rhs(t, x, on=on):
+            r, rdot = road(t, on)
+            return A @ x + Bk @ r + Bc @ rdot
+
+        sol = solve_ivp(rhs, (ta, tb), y, method=method, rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"integration failed on [{ta}, {tb}] s: {sol.message}")
+        y = sol.y[:, -1]
+
+    if t_eval is None:
+        t_eval = np.linspace(0.0, t_after, n_points)
+    t_eval = _finite_array("t_eval", t_eval)
+    if np.any(t_eval < 0) or np.any(np.diff(t_eval) < 0):
+        raise ValueError("t_eval must be increasing times ≥ 0 s measured from T_p")
+    t_end = max(float(t_eval[-1]) if t_eval.size else 0.0, 0.0)
+    if t_end > 0:
+        sol = solve_ivp(lambda t, x: A @ x, (0.0, t_end), y, method=method, rtol=rtol,
+                        atol=atol, t_eval=t_eval)
+        if not sol.success:
+            raise RuntimeError(f"integration failed after the pothole: {sol.message}")
+        X = sol.y
+    else:
+        X = np.repeat(y[:, None], t_eval.size, axis=1)
+    # Eq. (2) with r = ṙ = 0 after the pothole
+    z, zd = X[:n], X[n:]
+    force = (Ki @ (S @ z) + Ci @ (S @ zd)).T
+    return Simulation(t_eval, force, T_p)

@@ -1,0 +1,605 @@
+"""Modal data of a linear MDOF vehicle: the vehicle-specific half of the DAF method.
+
+Paper Sections 2, 3, 4.3, 5 and 6. A vehicle is given by its free-free matrices and its ground
+contact (Eq. 1); the modal data (eigenvalues λ, G of Eq. 27, D(v) of Eq. 25) are computed once
+and then reused for every pothole shape, width and speed by :meth:`Vehicle.pothole`.
+
+Units (SI throughout): masses kg, stiffnesses N/m, dampings N·s/m, lengths m, speeds m/s,
+eigenvalues rad/s (λ = α + iω), frequencies Hz, forces N.
+
+Modes
+-----
+The state matrix A (Eq. 4) has 2n eigenvalues. A complex-conjugate pair is one *mode*, kept as
+its member with Im λ > 0, with left/right eigenvectors normalised so that ψ*φ = 2 (Section 3):
+its force is then Re{G q}. A real eigenvalue (an overdamped, aperiodic mode) is a mode of its
+own, normalised ψ*φ = 1, so that the same formula Re{G q} gives its (non-oscillating) force.
+Eigenvalues equal within ``repeat_rtol`` (e.g. identical axles, Section 6) are *combined into one
+mode*: the vehicle then reports that λ once, with its ``multiplicity``, and every per-mode
+quantity (G·D, amplitudes, phases, peaks) refers to the sum over the group's eigenvectors,
+taken before any magnitude. Modes are ordered by increasing damped frequency |Im λ|, ties
+(in particular all real modes, which have Im λ = 0 and so come first) by increasing |λ|.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Vehicle"]
+
+_TWO_PI = 2.0 * np.pi
+
+
+def _finite_array(name, value, ndim=None, dtype=float):
+    """``value`` as a finite numpy array (ValueError naming ``name`` otherwise)."""
+    try:
+        arr = np.array(value, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric ({dtype.__name__}); got {value!r}") from exc
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional; got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf; every entry must be a finite number")
+    return arr
+
+
+def _check_shape(name, arr, shape, why):
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape} ({why}); got {arr.shape}")
+
+
+def _check_axle_positions(axle_positions, m):
+    l_pos = _finite_array("axle_positions", np.atleast_1d(axle_positions), ndim=1)
+    if l_pos.shape != (m,):
+        raise ValueError(
+            f"axle_positions must have one entry per contact point (m = {m}); "
+            f"got {l_pos.size}"
+        )
+    if l_pos[0] != 0.0:
+        raise ValueError(
+            f"axle_positions must start at 0 (l_1 = 0 is the first contact point, the "
+            f"reference of Eq. 1); got l_1 = {l_pos[0]!r} m"
+        )
+    if np.any(np.diff(l_pos) < 0):
+        raise ValueError(
+            "axle_positions must be increasing (l_i is the distance from the first contact "
+            f"point, which meets the pothole first); got {l_pos.tolist()} m"
+        )
+    return l_pos
+
+
+def _mode_order(lam):
+    """Indices sorting eigenvalues by (|Im λ|, |λ|)."""
+    return np.lexsort((np.abs(lam), np.abs(lam.imag)))
+
+
+def _group_equal(lam, rtol):
+    """Group indices of ``lam`` (already ordered) whose values agree within ``rtol``·|λ|.
+
+    Union–find over all pairs, so the grouping does not depend on the order.
+    """
+    n = lam.size
+    parent = list(range(n))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i in range(n):
+        for j in range(i + 1, n):
+            if abs(lam[i] - lam[j]) <= rtol * max(abs(lam[i]), abs(lam[j])):
+                parent[find(j)] = find(i)
+    groups = {}
+    for i in range(n):
+        groups.setdefault(find(i), []).append(i)
+    return sorted(groups.values(), key=lambda g: g[0])
+
+
+class Vehicle:
+    """A linear MDOF vehicle on m ground contacts, and its modal data (paper Sections 2–6).
+
+    Parameters
+    ----------
+    M, K, C : (n, n) array_like
+        Mass [kg], stiffness [N/m] and damping [N·s/m] matrices of the *free-free* vehicle
+        (M, K̄ and C̄ of Eq. 1). M must be symmetric positive definite.
+    contact : (m, n) array_like
+        S_v, choosing the contact coordinates z_c = S_v z [m].
+    K_int, C_int : (m, m) array_like
+        Ground-interaction (tyre) stiffness [N/m] and damping [N·s/m].
+    axle_positions : (m,) array_like
+        l_i [m], distance of contact i behind the first one: l_1 = 0, non-decreasing
+        (equal values are allowed, e.g. the two wheels of one axle).
+    repeat_rtol : float
+        Eigenvalues with |λ_j − λ_k| ≤ repeat_rtol·|λ| are one repeated mode (Section 6).
+    max_condition : float
+        Largest accepted norm of a mode's spectral projector (its eigenvalue condition
+        number). Beyond it the system is (nearly) defective, e.g. critically damped, the
+        modal expansion loses about condition²·ε relative accuracy, and a ValueError is raised.
+
+    The supported matrices of Eq. (1) are ``K = K̄ + S_vᵀ K_int S_v``, ``C = C̄ + S_vᵀ C_int S_v``.
+    """
+
+    def __init__(self, M, K, C, contact, K_int, C_int, axle_positions, *,
+                 repeat_rtol=1e-8, max_condition=1e6):
+        M = _finite_array("M", M, ndim=2)
+        n = M.shape[0]
+        _check_shape("M", M, (n, n), "the mass matrix is square")
+        K = _finite_array("K", K, ndim=2)
+        C = _finite_array("C", C, ndim=2)
+        _check_shape("K", K, (n, n), "same size as M")
+        _check_shape("C", C, (n, n), "same size as M")
+        S = _finite_array("contact", np.atleast_2d(contact), ndim=2)
+        m = S.shape[0]
+        _check_shape("contact", S, (m, n), "S_v is m × n, n = number of DOF of M")
+        K_int = _finite_array("K_int", np.atleast_2d(K_int), ndim=2)
+        C_int = _finite_array("C_int", np.atleast_2d(C_int), ndim=2)
+        _check_shape("K_int", K_int, (m, m), "m × m, m = rows of contact")
+        _check_shape("C_int", C_int, (m, m), "m × m, m = rows of contact")
+        l_pos = _check_axle_positions(axle_positions, m)
+        scale = np.max(np.abs(M))
+        if scale == 0 or np.max(np.abs(M - M.T)) > 1e-12 * scale:
+            raise ValueError("M must be symmetric positive definite (kinetic energy ½żᵀMż); "
+                             "it is not symmetric")
+        try:
+            chol = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            raise ValueError("M must be symmetric positive definite (kinetic energy ½żᵀMż > 0 "
+                             "for every velocity); it has a non-positive eigenvalue") from None
+        del chol
+        self._matrices = dict(M=M, K_free=K, C_free=C, contact=S, K_int=K_int, C_int=C_int)
+        self._K = K + S.T @ K_int @ S
+        self._C = C + S.T @ C_int @ S
+        self._l = l_pos
+        self._repeat_rtol = float(repeat_rtol)
+        self._max_condition = float(max_condition)
+        Minv = np.linalg.inv(M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ self._K, -Minv @ self._C]])
+        self._A = A
+        self._modal_from_state_matrix(A, n, Minv, S, K_int, C_int)
+
+    # ------------------------------------------------------------------ modal analysis
+    def _modal_from_state_matrix(self, A, n, Minv, S, K_int, C_int):
+        lam_all, V = np.linalg.eig(A)
+        scale = np.max(np.abs(lam_all))
+        bad = lam_all.real >= -1e-9 * scale
+        if np.any(bad):
+            raise ValueError(
+                "the vehicle is not asymptotically stable: eigenvalue(s) "
+                f"{np.round(lam_all[bad], 6).tolist()} have Re λ ≥ 0, so free vibration after "
+                "the pothole would not decay (Eq. 9). Typical cause: a rigid-body mode with no "
+                "ground contact (check contact/K_int), or missing damping."
+            )
+        keep = lam_all.imag >= 0
+        lam = lam_all[keep]
+        if 2 * np.count_nonzero(lam.imag > 0) + np.count_nonzero(lam.imag == 0) != 2 * n:
+            raise ValueError("eigenvalues of the state matrix are not in conjugate pairs; "
+                             "the matrices must be real")
+        order = _mode_order(lam)
+        lam = lam[order]
+        groups = _group_equal(lam, self._repeat_rtol)
+        # inverse of the full right-eigenvector matrix gives biorthogonal left vectors.
+        condV = np.linalg.cond(V)
+        Winv = np.linalg.inv(V) if np.isfinite(condV) and condV < 1e14 else None
+        idx_kept = np.flatnonzero(keep)[order]
+        Vk, WHk = [], []
+        for grp in groups:
+            lam_g = lam[grp[0]]
+            if len(grp) == 1 and Winv is not None:
+                j = idx_kept[grp[0]]
+                v = V[:, j : j + 1]
+                wh = Winv[j : j + 1, :]
+            else:
+                v, wh = self._eigenspace(A, lam[grp].mean(), len(grp))
+            proj_norm = np.linalg.norm(v, 2) * np.linalg.norm(wh, 2)
+            if not np.isfinite(proj_norm) or proj_norm > self._max_condition:
+                raise ValueError(
+                    f"the vehicle is defective or nearly so at λ = {lam_g:.6g} rad/s (e.g. a "
+                    f"critically damped mode): the eigenvectors are ill-conditioned "
+                    f"(projector norm {proj_norm:.3g} > max_condition = "
+                    f"{self._max_condition:.3g}), so the modal expansion of Section 3 is not "
+                    "reliable. Change the damping slightly away from critical."
+                )
+            Vk.append(v)
+            WHk.append(wh)
+        V_sel = np.concatenate(Vk, axis=1)
+        WH_sel = np.concatenate(WHk, axis=0)
+        lam_vec = np.concatenate([np.full(len(g), lam[g].mean()) for g in groups])
+        is_real = np.concatenate([np.full(len(g), lam[g[0]].imag == 0) for g in groups])
+        s = np.where(is_real, 1.0, 2.0)
+        # Section 3: psi* phi = 2 for pairs (1 for real eigenvalues, see module doc).
+        psi_H = s[:, None] * WH_sel
+        phi = V_sel[:n, :]
+        self._phi_state = V_sel
+        self._psi_state = psi_H.conj().T
+        G = (K_int[None] + lam_vec[:, None, None] * C_int[None]) @ (S @ phi).T[:, :, None]
+        G = G[:, :, 0].T  # (m, n_vec), Eq. (27)
+        B = Minv @ S.T  # (n, m)
+        D1 = psi_H[:, n:] @ B @ K_int  # (n_vec, m), Eq. (7)
+        D2 = psi_H[:, n:] @ B @ C_int
+        Dvec = D1 / lam_vec[:, None] + D2  # D_{k,i} of Section 4.3
+        self._set_modal(lam_vec, G, Dvec, groups_sizes=[len(g) for g in groups])
+
+    @staticmethod
+    def _eigenspace(A, lam, k):
+        """Right basis V (2n×k) and biorthonormal left rows W^H (k×2n) of eigenvalue ``lam``.
+
+        Null spaces of A − λI and its adjoint by SVD; raises ValueError if λ is defective
+        (geometric multiplicity < k).
+        """
+        N = A - lam * np.eye(A.shape[0])
+        _, sv, vh = np.linalg.svd(N)
+        tol = 1e-7 * max(1.0, np.linalg.norm(A, 2))
+        if sv[-k] > tol:
+            raise ValueError(
+                f"the vehicle is defective at λ = {lam:.6g} rad/s: it has {k} equal eigenvalues "
+                f"but fewer independent eigenvectors (critically damped or Jordan block), so "
+                "the modal expansion of Section 3 does not apply."
+            )
+        V = vh[-k:, :].conj().T
+        _, _, vh_l = np.linalg.svd(N.conj().T)
+        W = vh_l[-k:, :].conj().T
+        WH = np.linalg.solve(W.conj().T @ V, W.conj().T)
+        return V, WH
+
+    def _set_modal(self, lam_vec, G, Dvec, groups_sizes):
+        self._lam_vec = np.asarray(lam_vec, dtype=complex)
+        self._G = np.asarray(G, dtype=complex)
+        self._Dvec = np.asarray(Dvec, dtype=complex)
+        sizes = np.asarray(groups_sizes, dtype=int)
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        self._multiplicity = sizes
+        self._group_start = starts
+        self._mode_index = np.repeat(np.arange(sizes.size), sizes)
+        self._lam = self._lam_vec[starts]
+        self._real = self._lam.imag == 0
+        # H[g, o, i] = sum over the group's vectors of G[o, k] D_{k,i}  (Section 6 sum)
+        prod = self._G.T[:, :, None] * self._Dvec[:, None, :]  # (n_vec, m, m)
+        self._H = np.add.reduceat(prod, starts, axis=0)
+        self._undamped_hz = None
+
+    # ------------------------------------------------------------------ alternative builds
+    @classmethod
+    def from_modal(cls, eigenvalues, contact_shapes, modal_scale, K_int, C_int, axle_positions,
+                   *, repeat_rtol=1e-8):
+        """Vehicle from measured modal data of a symmetric (M, K, C) system, no matrices.
+
+        Parameters
+        ----------
+        eigenvalues : (p,) complex
+            λ_j [rad/s], one per mode: for a complex pair give the member with Im λ > 0;
+            a real (overdamped) eigenvalue is its own mode. All Re λ < 0.
+        contact_shapes : (m, p) array_like
+            φ^c_j = S_v φ_j [m], mode shapes at the contact points (any scaling).
+        modal_scale : (p,) complex
+            Q_j = 1 / (φ_jᵀ (2 λ_j M + C) φ_j) [m/(N·s) for shapes in m], the modal scaling
+            (residue) constant of experimental modal analysis, in the same scaling as
+            ``contact_shapes`` (receptance residue R_j = Q_j φ_j φ_jᵀ); M and C are those of
+            the supported vehicle (C includes C_int).
+        K_int, C_int : (m, m) array_like
+            Tyre stiffness [N/m] and damping [N·s/m].
+        axle_positions : (m,) array_like
+            l_i [m], starting at 0, non-decreasing.
+
+        For symmetric M, K, C the left eigenvector of A is ψ ∝ [(λM + C)φ; Mφ], which gives
+        D_{j,i} = s_j Q_j [φ^c_jᵀ (K_int/λ_j + C_int)]_i (s_j = 2 for a pair, 1 if real) and
+        G_j = (K_int + λ_j C_int) φ^c_j (Eq. 27). Such a vehicle has no matrices, so
+        :func:`dafgen.simulate.simulate` cannot run on it.
+        """
+        lam = _finite_array("eigenvalues", np.atleast_1d(eigenvalues), ndim=1, dtype=complex)
+        p = lam.size
+        Q = _finite_array("modal_scale", np.atleast_1d(modal_scale), ndim=1, dtype=complex)
+        phic = _finite_array("contact_shapes", contact_shapes, dtype=complex)
+        if phic.ndim == 1:
+            phic = phic[None, :]
+        m = phic.shape[0]
+        _check_shape("contact_shapes", phic, (m, p), "m contacts × p modes")
+        _check_shape("modal_scale", Q, (p,), "one per mode")
+        K_int = _finite_array("K_int", np.atleast_2d(K_int), ndim=2)
+        C_int = _finite_array("C_int", np.atleast_2d(C_int), ndim=2)
+        _check_shape("K_int", K_int, (m, m), "m × m")
+        _check_shape("C_int", C_int, (m, m), "m × m")
+        l_pos = _check_axle_positions(axle_positions, m)
+        if np.any(lam.real >= 0):
+            raise ValueError("every eigenvalue must have Re λ < 0 (a decaying mode); got "
+                             f"{lam[lam.real >= 0].tolist()}")
+        if np.any(lam.imag < 0):
+            raise ValueError("give each complex pair by its member with Im λ > 0")
+        order = _mode_order(lam)
+        lam, phic, Q = lam[order], phic[:, order], Q[order]
+        groups = _group_equal(lam, repeat_rtol)
+        perm = np.concatenate(groups)
+        lam, phic, Q = lam[perm], phic[:, perm], Q[perm]
+        lam_vec = lam.copy()
+        start = 0
+        for g in groups:
+            lam_vec[start:start + len(g)] = lam[start:start + len(g)].mean()
+            start += len(g)
+        s = np.where(lam_vec.imag == 0, 1.0, 2.0)
+        G = np.einsum("kab,bk->ak", K_int[None] + lam_vec[:, None, None] * C_int[None], phic)
+        Dvec = (s * Q)[:, None] * np.einsum(
+            "bk,kbi->ki", phic, K_int[None] / lam_vec[:, None, None] + C_int[None])
+        obj = cls.__new__(cls)
+        obj._matrices = None
+        obj._K = obj._C = obj._A = None
+        obj._phi_state = obj._psi_state = None
+        obj._l = l_pos
+        obj._repeat_rtol = float(repeat_rtol)
+        obj._max_condition = np.inf
+        obj._set_modal(lam_vec, G, Dvec, [len(g) for g in groups])
+        return obj
+
+    # ------------------------------------------------------------------ inspection
+    @property
+    def n_contacts(self):
+        """m, the number of ground contact points."""
+        return self._l.size
+
+    @property
+    def n_modes(self):
+        """Number of modes (complex pairs + real eigenvalues, repeated ones combined)."""
+        return self._lam.size
+
+    @property
+    def n_dof(self):
+        """n, the number of physical DOF (None for a vehicle built from modal data)."""
+        return None if self._matrices is None else self._matrices["M"].shape[0]
+
+    @property
+    def axle_positions(self):
+        """l_i [m]."""
+        return self._l.copy()
+
+    @property
+    def eigenvalues(self):
+        """λ_j = α_j + iω_j [rad/s] per mode, in mode order."""
+        return self._lam.copy()
+
+    @property
+    def multiplicity(self):
+        """How many equal eigenvalues each mode combines (1 unless repeated, Section 6)."""
+        return self._multiplicity.copy()
+
+    @property
+    def frequency_hz(self):
+        """Damped frequency ω_j / 2π [Hz] per mode (0 for a real, overdamped mode)."""
+        return np.abs(self._lam.imag) / _TWO_PI
+
+    @property
+    def natural_frequency_hz(self):
+        """|λ_j| / 2π [Hz] per mode (the modal 'natural frequency' of the damped mode)."""
+        return np.abs(self._lam) / _TWO_PI
+
+    @property
+    def damping_ratio(self):
+        """Modal damping ratio ζ_j = −Re λ_j / |λ_j| per mode (exactly 1 for a real mode)."""
+        return -self._lam.real / np.abs(self._lam)
+
+    @property
+    def undamped_model_frequency_hz(self):
+        """Eigenfrequencies [Hz] of the undamped model (C = 0), ascending, length n.
+
+        These are the 'undamped model' frequencies the paper reports (Section 7.2).
+        None for a vehicle built from modal data.
+        """
+        if self._matrices is None:
+            return None
+        mu = np.linalg.eigvals(np.linalg.solve(self._matrices["M"], self._K))
+        return np.sort(np.sqrt(np.abs(mu))) / _TWO_PI
+
+    @property
+    def undamped_frequency_hz(self):
+        """Undamped frequency [Hz] per mode: that of the undamped model (C = 0) the mode
+        continues to as the damping is scaled from C to 0.
+
+        Computed by tracking the eigenvalues of A(s) (damping s·C) from s = 1 to s = 0. An
+        overdamped pair of real modes maps to the one undamped frequency it came from. For a
+        vehicle built from modal data (no matrices) this is |λ_j| / 2π.
+        """
+        if self._undamped_hz is None:
+            self._undamped_hz = self._track_to_undamped()
+        return self._undamped_hz.copy()
+
+    def _track_to_undamped(self):
+        if self._matrices is None:
+            return np.abs(self._lam) / _TWO_PI
+        from scipy.optimize import linear_sum_assignment
+
+        n = self.n_dof
+        Minv = np.linalg.inv(self._matrices["M"])
+        top = np.hstack([np.zeros((n, n)), np.eye(n)])
+        MK, MC = -Minv @ self._K, -Minv @ self._C
+        cur = np.linalg.eigvals(self._A)
+        # start: assign each mode to a full-spectrum eigenvalue
+        _, start = linear_sum_assignment(np.abs(self._lam[:, None] - cur[None, :]))
+        track = cur.copy()
+        for s in np.linspace(1.0, 0.0, 401)[1:]:
+            new = np.linalg.eigvals(np.vstack([top, np.hstack([MK, s * MC])]))
+            _, col = linear_sum_assignment(np.abs(track[:, None] - new[None, :]))
+            track = new[col]
+        return np.abs(track[start]) / _TWO_PI
+
+    @property
+    def state_matrix(self):
+        """A of Eq. (4), (2n, 2n) [1/s, 1/s²]; None for a vehicle from modal data."""
+        return None if self._A is None else self._A.copy()
+
+    @property
+    def right_eigenvectors(self):
+        """φ (2n, n_vectors) state-space right eigenvectors, one column per eigenvector."""
+        return None if self._phi_state is None else self._phi_state.copy()
+
+    @property
+    def left_eigenvectors(self):
+        """ψ (2n, n_vectors): ψ_k*φ_k = 2 for a conjugate pair, 1 for a real eigenvalue."""
+        return None if self._psi_state is None else self._psi_state.copy()
+
+    @property
+    def vector_eigenvalues(self):
+        """λ per eigenvector (columns of G); members of a repeated group are contiguous."""
+        return self._lam_vec.copy()
+
+    @property
+    def mode_index(self):
+        """Mode (group) index of each eigenvector."""
+        return self._mode_index.copy()
+
+    @property
+    def G(self):
+        """G = [G_1 … G_p] of Eq. (27), (m, n_vectors) [N/m per unit modal amplitude]."""
+        return self._G.copy()
+
+    @property
+    def D_contact(self):
+        """D_{k,i} = D_{k1,i}/λ_k + D_{k2,i} (Section 4.3), (n_vectors, m), speed-free."""
+        return self._Dvec.copy()
+
+    def D(self, speed):
+        """D_k(v) of Eq. (25) per eigenvector, shape speed.shape + (n_vectors,). speed [m/s]."""
+        v = _positive("speed", speed)
+        lag = (self._l[-1] - self._l) / v[..., None, None]  # (..., 1, m)
+        E = np.exp(self._lam_vec[:, None] * lag)  # (..., n_vec, m)
+        return np.sum(self._Dvec * E, axis=-1)
+
+    def GD(self, speed):
+        """Σ_group G_ik D_k(v) per mode, shape speed.shape + (m, n_modes) [N/m]."""
+        v = _positive("speed", speed)
+        lag = (self._l[-1] - self._l) / v[..., None, None]
+        E = np.exp(self._lam[:, None] * lag)  # (..., n_modes, m)
+        return np.einsum("goi,...gi->...og", self._H, E)
+
+    # ------------------------------------------------------------------ forces
+    def pothole(self, shape, depth, width, speed):
+        """Tyre forces after passing a pothole; see :class:`dafgen.response.PotholeResponse`.
+
+        Parameters
+        ----------
+        shape : str or module
+            A library shape name (``dafgen.daf(name)``) or any object with ``phi(gamma)``.
+        depth : array_like
+            Peak-to-peak depth [m]; > 0 is a depression (road r = −depth·r̃), < 0 a bump.
+        width : array_like
+            Pothole length b > 0 [m].
+        speed : array_like
+            Vehicle speed v > 0 [m/s].
+
+        depth, width and speed broadcast together.
+        """
+        from dafgen.response import PotholeResponse
+
+        return PotholeResponse(self, shape, depth, width, speed)
+
+    # ------------------------------------------------------------------ save / load
+    def _state(self):
+        d = dict(
+            format="dafgen.Vehicle/1",
+            axle_positions=self._l.tolist(),
+            repeat_rtol=self._repeat_rtol,
+            multiplicity=self._multiplicity.tolist(),
+            vector_eigenvalues=_cplx(self._lam_vec),
+            G=_cplx(self._G),
+            D_contact=_cplx(self._Dvec),
+        )
+        if self._matrices is not None:
+            d["max_condition"] = self._max_condition
+            d["matrices"] = {k: v.tolist() for k, v in self._matrices.items()}
+        return d
+
+    def save(self, path):
+        """Write the vehicle to ``path``: ``.json`` (text) or ``.npz`` (binary).
+
+        Both keep the matrices (if any) and the modal data exactly, so a loaded vehicle gives
+        bit-identical forces without re-solving the eigenproblem.
+        """
+        path = Path(path)
+        state = self._state()
+        if path.suffix == ".json":
+            path.write_text(json.dumps(state, indent=1))
+        elif path.suffix == ".npz":
+            np.savez(path, state=np.array(json.dumps(state)))
+        else:
+            raise ValueError(f"unknown vehicle file type {path.suffix!r}: use .json or .npz")
+
+    @classmethod
+    def load(cls, path):
+        """Read a vehicle written by :meth:`save` (.json or .npz)."""
+        path = Path(path)
+        if path.suffix == ".json":
+            state = json.loads(path.read_text())
+        elif path.suffix == ".npz":
+            with np.load(path, allow_pickle=False) as f:
+                state = json.loads(str(f["state"]))
+        else:
+            raise ValueError(f"unknown vehicle file type {path.suffix!r}: use .json or .npz")
+        if state.get("format") != "dafgen.Vehicle/1":
+            raise ValueError(
+                f"{path} is not a dafgen vehicle file (format {state.get('format')!r})")
+        obj = cls.__new__(cls)
+        obj._l = np.array(state["axle_positions"], dtype=float)
+        obj._repeat_rtol = state["repeat_rtol"]
+        mats = state.get("matrices")
+        if mats is None:
+            obj._matrices = None
+            obj._K = obj._C = obj._A = None
+            obj._max_condition = np.inf
+        else:
+            obj._matrices = {k: np.array(v, dtype=float) for k, v in mats.items()}
+            mm = obj._matrices
+            S = mm["contact"]
+            obj._K = mm["K_free"] + S.T @ mm["K_int"] @ S
+            obj._C = mm["C_free"] + S.T @ mm["C_int"] @ S
+            obj._max_condition = state["max_condition"]
+            n = mm["M"].shape[0]
+            Minv = np.linalg.inv(mm["M"])
+            obj._A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ obj._K, -Minv @ obj._C]])
+        obj._phi_state = obj._psi_state = None
+        obj._set_modal(_uncplx(state["vector_eigenvalues"]), _uncplx(state["G"]),
+                       _uncplx(state["D_contact"]), state["multiplicity"])
+        return obj
+
+    # ------------------------------------------------------------------ matrices
+    @property
+    def matrices(self):
+        """Dict of the input matrices (M, K_free, C_free, contact, K_int, C_int), or None."""
+        return None if self._matrices is None else {k: v.copy() for k, v in
+                                                    self._matrices.items()}
+
+    @property
+    def K(self):
+        """Supported stiffness K = K̄ + S_vᵀK_int S_v [N/m] (Eq. 1), or None."""
+        return None if self._K is None else self._K.copy()
+
+    @property
+    def C(self):
+        """Supported damping C = C̄ + S_vᵀC_int S_v [N·s/m] (Eq. 1), or None."""
+        return None if self._C is None else self._C.copy()
+
+    def __repr__(self):
+        rows = [f"Vehicle(m={self.n_contacts} contacts, {self.n_modes} modes)"]
+        for j in range(self.n_modes):
+            rows.append(
+                f"  mode {j}: f = {self.frequency_hz[j]:.4g} Hz, ζ = {self.damping_ratio[j]:.4g}"
+                + (f", ×{self._multiplicity[j]}" if self._multiplicity[j] > 1 else "")
+            )
+        return "\n".join(rows)
+
+
+def _positive(name, value):
+    arr = _finite_array(name, value)
+    if np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0 (got min {arr.min()!r}); a pothole is passed "
+                         "forward at a positive speed over a positive width")
+    return arr
+
+
+def _cplx(a):
+    a = np.asarray(a, dtype=complex)
+    return {"re": a.real.tolist(), "im": a.imag.tolist()}
+
+
+def _uncplx(d):
+    return np.array(d["re"], dtype=float) + 1j * np.array(d["im"], dtype=float)
