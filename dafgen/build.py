@@ -1,0 +1,202 @@
+"""Shape → everything a generated module needs: validation, Φ, branches, code.
+
+This is the pipeline of one shape, in data-flow order: read and validate the shape
+(:mod:`dafgen.validate`), derive the closed form (:mod:`dafgen.derive`) or, when there
+is none, prepare the fallback (:mod:`dafgen.fallback`), choose series disks about the
+removable points (:mod:`dafgen.series`), and emit the code (:mod:`dafgen.printer`,
+:mod:`dafgen.render`).
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import mpmath
+import numpy as np
+import sympy
+
+from dafgen import fallback
+from dafgen.derive import NotElementary, closed_form
+from dafgen.moments import ShapeQuadrature
+from dafgen.outer import u_form
+from dafgen.printer import horner, number, print_expr
+from dafgen.render import header, render
+from dafgen.series import choose_radius
+from dafgen.symbols import xi
+from dafgen.validate import validate
+
+TEMPLATE = "shape_module.py.j2"
+R0_CANDIDATES = np.geomspace(1.0, 20.0, 17)
+
+
+@dataclass
+class Built:
+    name: str
+    code: str
+    method: str
+    formula: str
+    phi_text: str
+    removable: list
+    branches: list
+    seconds: float
+    notes: list = field(default_factory=list)
+
+
+def _symmetric(expr):
+    with mpmath.workdps(30):
+        for k in range(1, 24):
+            p = sympy.Rational(k, 47)
+            if abs(sympy.N(expr.subs(xi, p) - expr.subs(xi, 1 - p), 30)) > 1e-25:
+                return False
+    return True
+
+
+def _series_code(branch, fn):
+    lines = horner("t", "x", branch.coeffs)
+    return {"fn": fn, "center": number(branch.center), "neg": number(-branch.center),
+            "zero": branch.center == 0,
+            "even": branch.even, "lines": lines}
+
+
+def _closed_outer_code(uf):
+    out = ["", "", "def _outer(g):",
+           "    # Closed form in u = 1/gamma: Phi = sum_c exp(c*gamma) * M_c(u) / Q(u).",
+           "    u = 1.0 / g"]
+    body = []
+    if uf.step is not None:
+        d = uf.step.denominator
+        ks = {int(round(c * d)): m for c, m in zip(uf.exponents, uf.numerators)}
+        kmax = max(ks)
+        body.append(f"e = np.exp(g * {number(1.0 / d)})" if d > 1 else "e = np.exp(g)")
+        body += horner("acc", "u", ks[kmax])
+        for k in range(kmax - 1, -1, -1):
+            body.append("acc *= e")
+            if k in ks:
+                body += horner("m", "u", ks[k])
+                body.append("acc += m")
+    else:
+        body.append("acc = np.zeros_like(u)")
+        for c, m in zip(uf.exponents, uf.numerators):
+            body += horner("m", "u", m)
+            body.append(f"acc += np.exp({number(c)} * g) * m" if c else "acc += m")
+    body += horner("q", "u", uf.denominator)
+    body.append("acc /= q")
+    body.append("return acc")
+    out += ["    " + line for line in body]
+    cmax = max(uf.exponents)
+    out += ["", "", "def _outer_large(g):",
+            "    # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.",
+            "    u = 1.0 / g"]
+    body = ["acc = np.zeros_like(u)"]
+    for c, m in zip(uf.exponents, uf.numerators):
+        body += horner("m", "u", m)
+        shift = c - cmax
+        body.append(f"acc += np.exp({number(shift)} * g) * m" if shift else "acc += m")
+    body += horner("q", "u", uf.denominator)
+    body.append(f"return np.exp({number(cmax)} * g + np.log(acc / q))")
+    out += ["    " + line for line in body]
+    return "\n".join(out)
+
+
+def _pieces_code(pieces):
+    out = []
+    for i, p in enumerate(pieces):
+        d = sympy.diff(p.expr, xi)
+        out.append({
+            "shape_uses_x": p.expr.has(xi),
+            "slope_uses_x": d.has(xi),
+            "lo": number(float(sympy.N(p.lo, 30))),
+            "hi": number(float(sympy.N(p.hi, 30))),
+            "last": i == len(pieces) - 1,
+            "shape": print_expr(p.expr, "x_m"),
+            "slope": print_expr(d, "x_m"),
+        })
+    return out
+
+
+def _disks(quadrature, removable, outer_error, symmetric, log):
+    """Series branches about the non-zero removable points, then about 0."""
+    centers = [complex(sympy.N(z, 30)) for z in removable]
+    nonzero = [c for c in centers if c != 0]
+    disks = []
+    for c in nonzero:
+        others = [abs(c - o) for o in nonzero if o != c] + [abs(c)]
+        cand = np.geomspace(0.25, 0.45 * min(others), 12)
+        branch, score, _ = choose_radius(quadrature, c, cand, outer_error, symmetric)
+        disks.append(branch)
+        log(f"series about {number(c)}: radius {branch.radius:.3g}, "
+            f"{len(branch.coeffs)} terms, estimated error {score:.2g} x max(1, kappa) eps")
+    exclude = [(b.center, b.radius) for b in disks]
+    zero, score, _ = choose_radius(quadrature, 0, R0_CANDIDATES, outer_error, symmetric,
+                                   exclude=exclude)
+    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms"
+        f"{' in h^2' if zero.even else ''}, estimated error {score:.2g} x max(1, kappa) eps")
+    # A disk that lies inside the disk about 0 is never reached: drop it.
+    disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
+    return zero, disks
+
+
+def build(source, rel_source, log=print):
+    """Build the generated module text for one :class:`~dafgen.shape_file.ShapeSource`."""
+    start = time.perf_counter()
+    valid = validate(source.expr, str(source.path))
+    for note in valid.notes:
+        log(f"{source.name}: {note}")
+    symmetric = _symmetric(valid.expr)
+    quadrature = ShapeQuadrature(valid.pieces)
+    try:
+        cf = closed_form(valid.pieces)
+    except NotElementary as exc:
+        cf = None
+        log(f"{source.name}: no elementary closed form ({exc}); using the fallback route")
+    if cf is not None:
+        uf = u_form(cf)
+        zero, disks = _disks(quadrature, cf.removable, uf.error, symmetric,
+                             lambda m: log(f"{source.name}: {m}"))
+        outer_code = _closed_outer_code(uf)
+        closed_text = str(cf.expr)
+        method = "closed form (sympy, term by term), series about the removable points"
+        removable = [number(complex(sympy.N(z, 30))) for z in cf.removable]
+        outer_meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
+                      "region": '"outside every series disk"'}
+    else:
+        fb = fallback.prepare(valid, quadrature, symmetric, lambda m: log(f"{source.name}: {m}"))
+        zero, disks = fb.zero, []
+        outer_code = fb.code
+        closed_text = None
+        method = fb.method
+        removable = []
+        outer_meta = fb.meta
+    series = [_series_code(zero, "_series_0")]
+    disk_ctx = []
+    for i, b in enumerate(disks, start=1):
+        fn = f"_series_{i}"
+        series.append(_series_code(b, fn))
+        disk_ctx.append({"fn": fn, "neg": number(-b.center), "rho2": number(b.radius**2)})
+    branches = [
+        {"kind": '"series"', "center": number(b.center), "radius": number(b.radius),
+         "terms": str(len(b.coeffs)), "variable": '"h**2"' if b.even else '"h"'}
+        for b in [zero, *disks]
+    ] + [outer_meta]
+    ring_lo = min((abs(b.center) - b.radius for b in disks), default=0.0)
+    ring_hi = max((abs(b.center) + b.radius for b in disks), default=0.0)
+    code = render(
+        TEMPLATE,
+        header=header(rel_source, TEMPLATE),
+        name=source.name,
+        description=source.description,
+        expression=str(valid.expr),
+        closed_form=closed_text,
+        method=method,
+        removable=removable,
+        branches=branches,
+        series=series,
+        outer_code=outer_code,
+        r0sq=number(zero.radius**2),
+        disks=disk_ctx,
+        ring_lo=number(max(ring_lo, 0.0) ** 2),
+        ring_hi=number(ring_hi**2),
+        pieces=_pieces_code(valid.pieces),
+    )
+    return Built(name=source.name, code=code, method=method, formula=str(valid.expr),
+                 phi_text=closed_text or method, removable=removable, branches=branches,
+                 seconds=time.perf_counter() - start, notes=valid.notes)

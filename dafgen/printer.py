@@ -1,0 +1,72 @@
+"""Code printing for generated modules.
+
+:class:`DafPrinter` is a strict sympy ``NumPyPrinter``: it prints ``np.`` names, floats
+that round-trip exactly (``repr``), and refuses anything it cannot print faithfully; an
+unevaluated ``Integral`` in particular is an error, never a call to a quadrature routine.
+:func:`horner` emits in-place Horner statements for a polynomial with numeric
+coefficients, which is what the hot paths of ``phi`` are made of.
+"""
+
+import sympy
+from sympy.printing.numpy import NumPyPrinter
+
+
+class UnprintableError(ValueError):
+    """The expression cannot be printed as faithful numpy code."""
+
+
+class DafPrinter(NumPyPrinter):
+    """Strict NumPy printer with ``np.`` prefixes and round-trip floats."""
+
+    def __init__(self, settings=None):
+        settings = dict(settings or {})
+        settings["strict"] = True
+        super().__init__(settings)
+        self._module = "np"
+
+    def _module_format(self, fqn, register=True):
+        if fqn.startswith("numpy."):
+            fqn = "np." + fqn[len("numpy."):]
+        return super()._module_format(fqn, register)
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Integral(self, expr):
+        raise UnprintableError(f"refusing to print an unevaluated Integral: {expr}")
+
+    def _print_Piecewise(self, expr):
+        raise UnprintableError("Piecewise is emitted piece by piece, never through np.select")
+
+
+def print_expr(expr, variable="x"):
+    """Print ``expr`` (in ``xi``) as numpy code in ``variable``."""
+    from dafgen.symbols import xi
+
+    expr = sympy.sympify(expr).subs(xi, sympy.Symbol(variable, real=True))
+    return DafPrinter().doprint(expr)
+
+
+def number(value):
+    """A float or complex constant as a round-trip literal."""
+    if isinstance(value, complex):
+        if value.imag == 0:
+            return repr(value.real)
+        return repr(value)
+    return repr(float(value))
+
+
+def horner(target, variable, coeffs):
+    """Lines computing ``target = Σ coeffs[k]·variable**k`` in place (ascending coeffs)."""
+    coeffs = list(coeffs)
+    while len(coeffs) > 1 and coeffs[-1] == 0:
+        coeffs.pop()
+    if len(coeffs) == 1:
+        return [f"{target} = np.full_like({variable}, {number(coeffs[0])})"]
+    lines = [f"{target} = {number(coeffs[-1])} * {variable}"]
+    for k in range(len(coeffs) - 2, -1, -1):
+        if coeffs[k] != 0:
+            lines.append(f"{target} += {number(coeffs[k])}")
+        if k:
+            lines.append(f"{target} *= {variable}")
+    return lines

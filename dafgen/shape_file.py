@@ -1,0 +1,102 @@
+"""Read a shape file ``shapes/NAME.py`` without running it.
+
+A shape file is a module docstring (its first line is the shape's description),
+``from dafgen import xi`` (and optionally ``from sympy import ...`` of whitelisted
+functions), optional helper assignments, and one assignment ``r = <expression in xi>``.
+The file is parsed with :mod:`ast` and converted by :mod:`dafgen.safe_expr`: nothing in
+it is executed. Shapes are found by discovery (every ``*.py`` not starting with ``_``).
+"""
+
+import ast
+import hashlib
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from dafgen.safe_expr import FUNCTIONS, ShapeError, convert, refuse_dunders
+
+NAME_RULE = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+@dataclass
+class ShapeSource:
+    name: str
+    path: Path
+    description: str
+    expr: object          # sympy expression, not yet validated
+    text: str
+
+    @property
+    def digest(self):
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+
+def _check_import(node, where):
+    if isinstance(node, ast.ImportFrom) and node.module == "dafgen" and node.level == 0:
+        for alias in node.names:
+            if alias.name != "xi" or alias.asname not in (None, "xi"):
+                raise ShapeError(f"{where}:{node.lineno}: only 'from dafgen import xi' is "
+                                 "allowed from dafgen")
+        return
+    if isinstance(node, ast.ImportFrom) and node.module == "sympy" and node.level == 0:
+        for alias in node.names:
+            if alias.name not in FUNCTIONS and alias.name not in ("pi", "E"):
+                raise ShapeError(f"{where}:{node.lineno}: 'from sympy import {alias.name}' "
+                                 "is not a whitelisted shape function")
+            if alias.asname not in (None, alias.name):
+                raise ShapeError(f"{where}:{node.lineno}: import aliases are not allowed")
+        return
+    raise ShapeError(f"{where}:{node.lineno}: only 'from dafgen import xi' and "
+                     "'from sympy import <function>' are allowed in a shape file")
+
+
+def read_shape(path):
+    """Parse ``path`` into a :class:`ShapeSource` (raises ShapeError on any rule)."""
+    path = Path(path)
+    where = str(path)
+    name = path.stem
+    if not NAME_RULE.match(name):
+        raise ShapeError(f"{where}: shape name {name!r} must be lower case letters, digits "
+                         "and underscores, starting with a letter")
+    text = path.read_text(encoding="utf-8")
+    try:
+        tree = ast.parse(text, filename=where)
+    except SyntaxError as exc:
+        raise ShapeError(f"{where}:{exc.lineno}: syntax error: {exc.msg}") from None
+    refuse_dunders(tree, where)
+    doc = ast.get_docstring(tree)
+    if not doc or not doc.strip():
+        raise ShapeError(f"{where}: a shape file needs a module docstring; its first line "
+                         "is the shape's description")
+    names, expr = {}, None
+    for node in tree.body[1:] if isinstance(tree.body[0], ast.Expr) else tree.body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            _check_import(node, where)
+            continue
+        if isinstance(node, ast.Assign) and len(node.targets) == 1 \
+                and isinstance(node.targets[0], ast.Name):
+            target = node.targets[0].id
+            if target == "xi" or target.startswith("_"):
+                raise ShapeError(f"{where}:{node.lineno}: cannot assign to {target!r}")
+            value = convert(node.value, where, names)
+            if target == "r":
+                if expr is not None:
+                    raise ShapeError(f"{where}:{node.lineno}: r is assigned twice")
+                expr = value
+            else:
+                names[target] = value
+            continue
+        raise ShapeError(f"{where}:{node.lineno}: only imports and assignments are allowed "
+                         "in a shape file")
+    if expr is None:
+        raise ShapeError(f"{where}: r is not defined; write 'r = <expression in xi>'")
+    return ShapeSource(name=name, path=path, description=doc.strip().splitlines()[0].strip(),
+                       expr=expr, text=text)
+
+
+def discover(directory):
+    """Every shape file in ``directory``, sorted by name."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ShapeError(f"{directory}: shapes directory does not exist")
+    return sorted(p for p in directory.glob("*.py") if not p.name.startswith("_"))
