@@ -71,20 +71,20 @@ def harmonic_peak(c, lam):
     ratio = omega / np.abs(lam)  # sin θ, 0 for a real mode
     # ω t* = (π/2 − θ − φ) mod π; π/2 − θ ∈ (−π/2, 0] and φ ∈ (−π, π], so at most two
     # additions of π bring it into [0, π).
-    x = np.arctan2(c.imag, c.real)
+    x = np.asarray(np.arctan2(c.imag, c.real))
     np.subtract(0.5 * np.pi - np.angle(lam), x, out=x)
     x += np.pi * (x < 0)
     x += np.pi * (x < 0)
     x *= inv_omega  # t*  (0 for a real mode)
     t_star = x
-    later = np.exp(lam.real * t_star)
+    later = np.asarray(np.exp(lam.real * t_star))
     later *= np.abs(c)
     later *= ratio
     at_zero = np.abs(c.real)
     use_later = later > at_zero
     peak = np.where(use_later, later, at_zero)
     t_star *= use_later
-    return peak, t_star
+    return peak[()], t_star[()]
 
 
 class PotholeResponse:
