@@ -118,14 +118,19 @@ def test_total_peak_matches_dense_sampling_random_series():
 
 
 def test_total_peak_of_vehicles_matches_sampled_contact_force():
-    for veh, b, v in [(models.quarter_car(), 0.6, 4.0), (models.half_car(), 0.5, 8.0)]:
+    for veh, b, v in [(models.quarter_car(), 0.6, 4.0), (models.half_car(), 0.5, 8.0),
+                      (models.sdof(2.0, 1.5, 1e5), 0.3, 2.0)]:
         r = veh.pothole(LocalCosine, 0.01, b, v)
-        t_pk = r.total_peak_time
-        horizon = max(3.0, 2 * float(np.max(t_pk)))
-        t = np.linspace(0.0, horizon, 1_000_001)
+        horizon = max(3.0, 2 * float(np.max(r.total_peak_time)))
+        t = np.linspace(0.0, horizon, 300_001)
         F = np.abs(r.contact_force(t))
-        np.testing.assert_allclose(r.total_peak, F.max(axis=0), rtol=1e-8)
-        assert np.all(r.total_peak >= F.max(axis=0) * (1 - 1e-12))
+        h = t[1] - t[0]
+        for i in range(veh.n_contacts):
+            k = np.argmax(F[:, i])
+            t2 = np.linspace(max(t[k] - h, 0.0), t[k] + h, 2001)  # refine the best sample
+            ref = max(F[k, i], np.abs(r.contact_force(t2)[:, i]).max())
+            assert abs(r.total_peak[i] - ref) <= 1e-9 * ref
+            assert r.total_peak[i] >= ref * (1 - 1e-12)
 
 
 def test_broadcast_shapes_and_contact_force_shape():

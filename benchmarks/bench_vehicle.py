@@ -1,0 +1,104 @@
+"""Benchmark of the vehicle runtime (issue 3 §7). Prints ratios measured in this one run.
+
+Half-car (dafgen.models.half_car), cosine pothole, depth 2 cm, a 1000 × 1000 grid of widths
+b ∈ [0.05, 3] m × speeds v ∈ [2, 40] m/s:
+
+1. amplitudes and per-harmonic peaks of every contact force and mode by the DAF method
+   (one vectorized call), best of a few repetitions;
+2. the same quantity by direct time integration of Eq. (1) (dafgen.simulate, DOP853,
+   rtol 1e-12) over the passage plus 1 s after it, on a random sample of grid points, the
+   mean cost per point extrapolated to the whole grid;
+3. the agreement of the two on that same sample: worst |F_DAF − F_sim| / max|F_sim|.
+
+Also prints the grid time relative to one complex ``np.exp`` over the same number of
+(point, mode) values, as a machine-independent yardstick.
+
+Run: ``python benchmarks/bench_vehicle.py [--sample N] [--grid N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+# run against this checkout (also when started as a script from anywhere)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from dafgen import models  # noqa: E402
+from dafgen.library import daf  # noqa: E402
+from dafgen.simulate import simulate  # noqa: E402
+
+
+def _best(fn, repeat):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grid", type=int, default=1000, help="grid points per axis")
+    ap.add_argument("--sample", type=int, default=20, help="time-integrated sample size")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+
+    veh = models.half_car()
+    shape = daf("cosine")
+    depth = 0.02
+    widths = np.linspace(0.05, 3.0, args.grid)[:, None]
+    speeds = np.linspace(2.0, 40.0, args.grid)[None, :]
+    n_pts = args.grid * args.grid
+
+    def grid_run():
+        r = veh.pothole(shape, depth, widths, speeds)
+        return r, r.amplitude, r.peak
+
+    grid_run()  # warm-up (page faults of the first large allocations)
+    t_grid, (res, amp, peak) = _best(grid_run, args.repeat)
+    t_build, _ = _best(lambda: veh.pothole(shape, depth, widths, speeds), args.repeat)
+
+    z = np.exp(1j * np.linspace(0.0, 1.0, n_pts * veh.n_modes))
+    t_exp, _ = _best(lambda: np.exp(z), args.repeat)
+
+    rng = np.random.default_rng(0)
+    ib = rng.integers(0, args.grid, args.sample)
+    iv = rng.integers(0, args.grid, args.sample)
+    t_sim = 0.0
+    worst = 0.0
+    for i, j in zip(ib, iv, strict=True):
+        b, v = float(widths[i, 0]), float(speeds[0, j])
+        t0 = time.perf_counter()
+        sim = simulate(veh, shape, depth, b, v, t_after=1.0, n_points=401)
+        t_sim += time.perf_counter() - t0
+        one = veh.pothole(shape, depth, b, v)
+        F = one.contact_force(sim.t)
+        worst = max(worst, np.max(np.abs(F - sim.force)) / np.max(np.abs(sim.force)))
+        # the grid result at that point is the same as the scalar call
+        assert np.allclose(res.complex_amplitude[i, j], one.complex_amplitude, rtol=1e-12)
+    per_point = t_sim / args.sample
+    t_sim_grid = per_point * n_pts
+
+    print(f"half-car, cosine pothole, {args.grid} x {args.grid} = {n_pts:.0e} (width, speed) "
+          f"points, {veh.n_contacts} contacts x {veh.n_modes} modes")
+    print(f"DAF grid, amplitudes + peaks      : {t_grid:8.3f} s   (goal <= 1 s)")
+    print(f"  of which complex amplitudes      : {t_build:8.3f} s")
+    print(f"  ratio to one np.exp on {n_pts * veh.n_modes:.0e} values: {t_grid / t_exp:8.1f} x")
+    print(f"time integration, per point        : {per_point * 1e3:8.2f} ms "
+          f"(mean of {args.sample}, passage + 1 s)")
+    print(f"time integration, whole grid (extr.): {t_sim_grid:8.0f} s")
+    print(f"speed-up DAF vs time integration   : {t_sim_grid / t_grid:8.2e} x   (goal >= 1e5)")
+    print(f"agreement on the sample            : worst |F_DAF - F_sim| / max|F_sim| = "
+          f"{worst:.2e}")
+    print(f"(amplitude max {np.max(amp):.4g} N, peak max {np.max(peak):.4g} N)")
+
+
+if __name__ == "__main__":
+    main()
