@@ -28,6 +28,7 @@ def _tandem(L=3.0):
 VEHICLES = {
     "sdof_10": lambda: models.sdof(2.0, 0.1, 1e6),
     "sdof_99": lambda: models.sdof(2.0, 0.99, 1e6),
+    "sdof_near_critical": lambda: models.sdof(2.0, 1.0 - 1e-8, 1e6),
     "sdof_overdamped": lambda: models.sdof(2.0, 1.5, 1e6),
     "quarter_car": models.quarter_car,
     "quarter_car_air": lambda: models.quarter_car(k1=2e6),
@@ -42,6 +43,7 @@ CASES = [
     ("sdof_10", "cosine", 0.02, 0.3, 2.0),
     ("sdof_10", "half_sine", 0.02, 1.0, 20.0),
     ("sdof_99", "poly2", 0.01, 0.5, 3.0),
+    ("sdof_near_critical", "cosine", 0.01, 0.5, 5.0),
     ("sdof_overdamped", "half_sine", 0.02, 0.5, 5.0),
     ("sdof_overdamped", "poly4", -0.01, 2.0, 4.0),
     ("quarter_car", "cosine", 0.01, 0.4, 3.0),

@@ -154,6 +154,10 @@ def test_repeated_eigenvalues_in_rotated_coordinates():
 def test_critically_damped_is_detected():
     with pytest.raises(ValueError, match="defective"):
         models.sdof(2.0, 1.0, 1e5)
+    # so close to critical that the eigenvectors are too ill-conditioned (κ ≈ 4.5e5)
+    for zeta in (1.0 - 1e-10, 1.0 + 1e-12):
+        with pytest.raises(ValueError, match="defective"):
+            models.sdof(2.0, zeta, 1e5)
 
 
 def test_nearly_critical_still_works_and_is_consistent():
@@ -186,7 +190,9 @@ def test_from_modal_matches_matrix_vehicle():
 
 @pytest.mark.parametrize("suffix", [".json", ".npz"])
 def test_save_load_roundtrip(tmp_path, suffix):
-    for veh in (models.half_car(), two_identical_axles()):
+    modal = Vehicle.from_modal([-1.0 + 10.0j, -3.0 + 0j], [[1.0, 0.4]], [0.05 - 0.01j, 0.02],
+                               [[1e5]], [[10.0]], [0.0])
+    for veh in (models.half_car(), two_identical_axles(), modal):
         path = tmp_path / ("veh" + suffix)
         veh.save(path)
         back = Vehicle.load(path)
@@ -195,7 +201,10 @@ def test_save_load_roundtrip(tmp_path, suffix):
         a = back.pothole(Cos, 0.01, [0.3, 0.9], 11.0)
         b = veh.pothole(Cos, 0.01, [0.3, 0.9], 11.0)
         np.testing.assert_array_equal(a.complex_amplitude, b.complex_amplitude)
-        np.testing.assert_array_equal(back.K, veh.K)
+        if veh.K is not None:
+            np.testing.assert_array_equal(back.K, veh.K)
+        else:
+            assert back.K is None and back.matrices is None
 
 
 def test_save_load_errors(tmp_path):
@@ -275,3 +284,21 @@ def test_D_rejects_bad_speed():
         veh.D(0.0)
     with pytest.raises(ValueError, match="NaN or inf"):
         veh.GD(np.nan)
+
+
+def test_from_modal_bad_input():
+    ok = dict(eigenvalues=[-1.0 + 10.0j], contact_shapes=[[1.0]], modal_scale=[0.05],
+              K_int=[[1e5]], C_int=[[10.0]], axle_positions=[0.0])
+    for key, value, match in [
+        ("eigenvalues", [1.0 + 10.0j], "Re λ < 0"),
+        ("eigenvalues", [-1.0 - 10.0j], "Im λ > 0"),
+        ("eigenvalues", [np.nan], "NaN or inf"),
+        ("modal_scale", [0.1, 0.2], "modal_scale must have shape"),
+        ("contact_shapes", [[1.0, 2.0]], "contact_shapes must have shape"),
+        ("K_int", [[1.0, 0.0], [0.0, 1.0]], "K_int must have shape"),
+        ("axle_positions", [0.5], "start at 0"),
+    ]:
+        kw = dict(ok)
+        kw[key] = value
+        with pytest.raises(ValueError, match=match):
+            Vehicle.from_modal(**kw)
