@@ -172,7 +172,8 @@ class Vehicle:
         if np.any(bad):
             raise ValueError(
                 "the vehicle is not asymptotically stable: eigenvalue(s) "
-                f"{np.round(lam_all[bad], 6).tolist()} have Re λ ≥ 0, so free vibration after "
+                f"{np.round(lam_all[bad], 6).tolist()} have Re λ ≥ 0 (to rounding, "
+                "Re λ ≥ −1e-9·max|λ|), so free vibration after "
                 "the pothole would not decay (Eq. 9). Typical cause: a rigid-body mode with no "
                 "ground contact (check contact/K_int), or missing damping."
             )
