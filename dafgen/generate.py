@@ -81,7 +81,7 @@ def _atomic_write(path, text):
 
 def build_all(shapes_dir, out_dir, use_cache=True, log=print):
     """Return {filename: text} for the whole output package (raises ShapeError)."""
-    from dafgen.build import build   # heavy imports only when something is built
+    from dafgen.build import build  # heavy imports only when something is built
 
     paths = discover(shapes_dir)
     if not paths:

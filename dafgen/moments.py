@@ -68,9 +68,9 @@ class ShapeQuadrature:
                     p *= d
             return out
 
-    def phi(self, g):
-        """Φ(γ) by quadrature at ``DPS`` digits (moderate |γ| only)."""
-        with mpmath.workdps(DPS):
+    def phi(self, g, dps=DPS):
+        """Φ(γ) by quadrature at ``dps`` digits (moderate |γ| only)."""
+        with mpmath.workdps(dps):
             g = mpmath.mpc(g)
             return g * mpmath.fsum(w * r * mpmath.exp(g * (1 - x))
                                    for x, w, r in zip(self.nodes, self.weights, self.values))
