@@ -52,8 +52,7 @@ def _symmetric(expr):
 
 def _series_code(branch, fn):
     lines = horner("t", "x", branch.coeffs)
-    return {"fn": fn, "center": number(branch.center), "neg": number(-branch.center),
-            "zero": branch.center == 0,
+    return {"fn": fn, "center": number(branch.center), "zero": branch.center == 0,
             "even": branch.even, "lines": lines}
 
 
@@ -171,7 +170,7 @@ def build(source, rel_source, log=print):
     for i, b in enumerate(disks, start=1):
         fn = f"_series_{i}"
         series.append(_series_code(b, fn))
-        disk_ctx.append({"fn": fn, "neg": number(-b.center), "rho2": number(b.radius**2)})
+        disk_ctx.append({"fn": fn, "center": number(b.center), "rho2": number(b.radius**2)})
     branches = [
         {"kind": '"series"', "center": number(b.center), "radius": number(b.radius),
          "terms": str(len(b.coeffs)), "variable": '"h**2"' if b.even else '"h"'}

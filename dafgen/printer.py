@@ -52,6 +52,8 @@ def number(value):
     if isinstance(value, complex):
         if value.imag == 0:
             return repr(value.real)
+        if value.real == 0:
+            return repr(value.imag) + "j"
         return repr(value)
     return repr(float(value))
 

@@ -94,7 +94,7 @@ def _series_0(g):
 
 def _series_1(g):
     # Series about gamma = -6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0+6.283185307179586j)
+    h = g - (-6.283185307179586j)
     x = h
     t = (3.216122652042819e-25+3.9386143114895354e-41j) * x
     t += (-7.73015952075796e-40+6.312154268594013e-24j)
@@ -137,7 +137,7 @@ def _series_1(g):
 
 def _series_2(g):
     # Series about gamma = 6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0-6.283185307179586j)
+    h = g - (6.283185307179586j)
     x = h
     t = (3.216122652042819e-25-3.9386143114895354e-41j) * x
     t += (-7.73015952075796e-40-6.312154268594013e-24j)
@@ -221,42 +221,44 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
-    g = np.asarray(gamma, dtype=np.complex128)
-    flat = g.reshape(-1)
-    out = np.empty(flat.shape, dtype=np.complex128)
-    a2 = flat.real * flat.real + flat.imag * flat.imag
-    inner = a2 < 61.50582440722752
-    idx = np.flatnonzero(inner)
-    if idx.size:
-        out[idx] = _series_0(flat[idx])
-    rest = np.flatnonzero(~inner)
-    if rest.size:
-        a2r = a2[rest]
-        cand = np.flatnonzero((a2r > 16.1225125949771) & (a2r < 73.12106739092873))
-        if cand.size:
-            keep = np.ones(rest.shape, dtype=bool)
-            z = flat[rest[cand]]
-            free = np.ones(cand.shape, dtype=bool)
-            d = z + (-0+6.283185307179586j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_1(z[hit])
-                free &= ~hit
-            d = z + (-0-6.283185307179586j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_2(z[hit])
-                free &= ~hit
-            keep[cand[~free]] = False
-            rest = rest[keep]
-    if rest.size:
-        z = flat[rest]
-        big = z.real > 700.0
-        if big.any():
-            out[rest[big]] = _outer_large(z[big])
-            out[rest[~big]] = _outer(z[~big])
-        else:
-            out[rest] = _outer(z)
+    # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        g = np.asarray(gamma, dtype=np.complex128)
+        flat = g.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.complex128)
+        a2 = flat.real * flat.real + flat.imag * flat.imag
+        inner = a2 < 61.50582440722752
+        idx = np.flatnonzero(inner)
+        if idx.size:
+            out[idx] = _series_0(flat[idx])
+        rest = np.flatnonzero(~inner)
+        if rest.size:
+            a2r = a2[rest]
+            cand = np.flatnonzero((a2r > 16.1225125949771) & (a2r < 73.12106739092873))
+            if cand.size:
+                keep = np.ones(rest.shape, dtype=bool)
+                z = flat[rest[cand]]
+                free = np.ones(cand.shape, dtype=bool)
+                d = z - (-6.283185307179586j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_1(z[hit])
+                    free &= ~hit
+                d = z - (6.283185307179586j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_2(z[hit])
+                    free &= ~hit
+                keep[cand[~free]] = False
+                rest = rest[keep]
+        if rest.size:
+            z = flat[rest]
+            big = z.real > 700.0
+            if big.any():
+                out[rest[big]] = _outer_large(z[big])
+                out[rest[~big]] = _outer(z[~big])
+            else:
+                out[rest] = _outer(z)
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 

@@ -78,7 +78,7 @@ def _series_0(g):
 
 def _series_1(g):
     # Series about gamma = -3.141592653589793j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0+3.141592653589793j)
+    h = g - (-3.141592653589793j)
     x = h
     t = (-1.3097285362923857e-19-8.019774298612091e-36j) * x
     t += (5.038972803993598e-35-8.229267095626146e-19j)
@@ -115,7 +115,7 @@ def _series_1(g):
 
 def _series_2(g):
     # Series about gamma = 3.141592653589793j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0-3.141592653589793j)
+    h = g - (3.141592653589793j)
     x = h
     t = (-1.3097285362923857e-19+8.019774298612091e-36j) * x
     t += (5.038972803993598e-35+8.229267095626146e-19j)
@@ -189,42 +189,44 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
-    g = np.asarray(gamma, dtype=np.complex128)
-    flat = g.reshape(-1)
-    out = np.empty(flat.shape, dtype=np.complex128)
-    a2 = flat.real * flat.real + flat.imag * flat.imag
-    inner = a2 < 1.0
-    idx = np.flatnonzero(inner)
-    if idx.size:
-        out[idx] = _series_0(flat[idx])
-    rest = np.flatnonzero(~inner)
-    if rest.size:
-        a2r = a2[rest]
-        cand = np.flatnonzero((a2r > 2.9855553313295307) & (a2r < 20.750843253290373))
-        if cand.size:
-            keep = np.ones(rest.shape, dtype=bool)
-            z = flat[rest[cand]]
-            free = np.ones(cand.shape, dtype=bool)
-            d = z + (-0+3.141592653589793j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 1.9985948912205949)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_1(z[hit])
-                free &= ~hit
-            d = z + (-0-3.141592653589793j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 1.9985948912205949)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_2(z[hit])
-                free &= ~hit
-            keep[cand[~free]] = False
-            rest = rest[keep]
-    if rest.size:
-        z = flat[rest]
-        big = z.real > 700.0
-        if big.any():
-            out[rest[big]] = _outer_large(z[big])
-            out[rest[~big]] = _outer(z[~big])
-        else:
-            out[rest] = _outer(z)
+    # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        g = np.asarray(gamma, dtype=np.complex128)
+        flat = g.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.complex128)
+        a2 = flat.real * flat.real + flat.imag * flat.imag
+        inner = a2 < 1.0
+        idx = np.flatnonzero(inner)
+        if idx.size:
+            out[idx] = _series_0(flat[idx])
+        rest = np.flatnonzero(~inner)
+        if rest.size:
+            a2r = a2[rest]
+            cand = np.flatnonzero((a2r > 2.9855553313295307) & (a2r < 20.750843253290373))
+            if cand.size:
+                keep = np.ones(rest.shape, dtype=bool)
+                z = flat[rest[cand]]
+                free = np.ones(cand.shape, dtype=bool)
+                d = z - (-3.141592653589793j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 1.9985948912205949)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_1(z[hit])
+                    free &= ~hit
+                d = z - (3.141592653589793j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 1.9985948912205949)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_2(z[hit])
+                    free &= ~hit
+                keep[cand[~free]] = False
+                rest = rest[keep]
+        if rest.size:
+            z = flat[rest]
+            big = z.real > 700.0
+            if big.any():
+                out[rest[big]] = _outer_large(z[big])
+                out[rest[~big]] = _outer(z[~big])
+            else:
+                out[rest] = _outer(z)
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 

@@ -111,7 +111,7 @@ def _series_0(g):
 
 def _series_1(g):
     # Series about gamma = -6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0+6.283185307179586j)
+    h = g - (-6.283185307179586j)
     x = h
     t = (1.549302385989928e-26+1.8973482079139225e-42j) * x
     t += (-6.636881604555199e-41+5.419425102140514e-25j)
@@ -154,7 +154,7 @@ def _series_1(g):
 
 def _series_2(g):
     # Series about gamma = 6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0-6.283185307179586j)
+    h = g - (6.283185307179586j)
     x = h
     t = (1.549302385989928e-26-1.8973482079139225e-42j) * x
     t += (-6.636881604555199e-41-5.419425102140514e-25j)
@@ -197,7 +197,7 @@ def _series_2(g):
 
 def _series_3(g):
     # Series about gamma = -12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0+12.566370614359172j)
+    h = g - (-12.566370614359172j)
     x = h
     t = (-8.544338656882939e-44+3.488490993007878e-28j) * x
     t += (5.260871373851139e-27+1.2885418577425471e-42j)
@@ -242,7 +242,7 @@ def _series_3(g):
 
 def _series_4(g):
     # Series about gamma = 12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
-    h = g + (-0-12.566370614359172j)
+    h = g - (12.566370614359172j)
     x = h
     t = (-8.544338656882939e-44-3.488490993007878e-28j) * x
     t += (5.260871373851139e-27-1.2885418577425471e-42j)
@@ -342,52 +342,54 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
-    g = np.asarray(gamma, dtype=np.complex128)
-    flat = g.reshape(-1)
-    out = np.empty(flat.shape, dtype=np.complex128)
-    a2 = flat.real * flat.real + flat.imag * flat.imag
-    inner = a2 < 61.50582440722752
-    idx = np.flatnonzero(inner)
-    if idx.size:
-        out[idx] = _series_0(flat[idx])
-    rest = np.flatnonzero(~inner)
-    if rest.size:
-        a2r = a2[rest]
-        cand = np.flatnonzero((a2r > 11.942221325318123) & (a2r < 236.96920167015548))
-        if cand.size:
-            keep = np.ones(rest.shape, dtype=bool)
-            z = flat[rest[cand]]
-            free = np.ones(cand.shape, dtype=bool)
-            d = z + (-0+6.283185307179586j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_1(z[hit])
-                free &= ~hit
-            d = z + (-0-6.283185307179586j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_2(z[hit])
-                free &= ~hit
-            d = z + (-0+12.566370614359172j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_3(z[hit])
-                free &= ~hit
-            d = z + (-0-12.566370614359172j)
-            hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
-            if hit.any():
-                out[rest[cand[hit]]] = _series_4(z[hit])
-                free &= ~hit
-            keep[cand[~free]] = False
-            rest = rest[keep]
-    if rest.size:
-        z = flat[rest]
-        big = z.real > 700.0
-        if big.any():
-            out[rest[big]] = _outer_large(z[big])
-            out[rest[~big]] = _outer(z[~big])
-        else:
-            out[rest] = _outer(z)
+    # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        g = np.asarray(gamma, dtype=np.complex128)
+        flat = g.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.complex128)
+        a2 = flat.real * flat.real + flat.imag * flat.imag
+        inner = a2 < 61.50582440722752
+        idx = np.flatnonzero(inner)
+        if idx.size:
+            out[idx] = _series_0(flat[idx])
+        rest = np.flatnonzero(~inner)
+        if rest.size:
+            a2r = a2[rest]
+            cand = np.flatnonzero((a2r > 11.942221325318123) & (a2r < 236.96920167015548))
+            if cand.size:
+                keep = np.ones(rest.shape, dtype=bool)
+                z = flat[rest[cand]]
+                free = np.ones(cand.shape, dtype=bool)
+                d = z - (-6.283185307179586j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_1(z[hit])
+                    free &= ~hit
+                d = z - (6.283185307179586j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_2(z[hit])
+                    free &= ~hit
+                d = z - (-12.566370614359172j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_3(z[hit])
+                    free &= ~hit
+                d = z - (12.566370614359172j)
+                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                if hit.any():
+                    out[rest[cand[hit]]] = _series_4(z[hit])
+                    free &= ~hit
+                keep[cand[~free]] = False
+                rest = rest[keep]
+        if rest.size:
+            z = flat[rest]
+            big = z.real > 700.0
+            if big.any():
+                out[rest[big]] = _outer_large(z[big])
+                out[rest[~big]] = _outer(z[~big])
+            else:
+                out[rest] = _outer(z)
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 

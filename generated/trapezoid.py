@@ -122,23 +122,25 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
-    g = np.asarray(gamma, dtype=np.complex128)
-    flat = g.reshape(-1)
-    out = np.empty(flat.shape, dtype=np.complex128)
-    a2 = flat.real * flat.real + flat.imag * flat.imag
-    inner = a2 < 29.084308668979077
-    idx = np.flatnonzero(inner)
-    if idx.size:
-        out[idx] = _series_0(flat[idx])
-    rest = np.flatnonzero(~inner)
-    if rest.size:
-        z = flat[rest]
-        big = z.real > 700.0
-        if big.any():
-            out[rest[big]] = _outer_large(z[big])
-            out[rest[~big]] = _outer(z[~big])
-        else:
-            out[rest] = _outer(z)
+    # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        g = np.asarray(gamma, dtype=np.complex128)
+        flat = g.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.complex128)
+        a2 = flat.real * flat.real + flat.imag * flat.imag
+        inner = a2 < 29.084308668979077
+        idx = np.flatnonzero(inner)
+        if idx.size:
+            out[idx] = _series_0(flat[idx])
+        rest = np.flatnonzero(~inner)
+        if rest.size:
+            z = flat[rest]
+            big = z.real > 700.0
+            if big.any():
+                out[rest[big]] = _outer_large(z[big])
+                out[rest[~big]] = _outer(z[~big])
+            else:
+                out[rest] = _outer(z)
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 

@@ -1,0 +1,142 @@
+"""Accuracy of every generated Φ against independent mpmath references (issue 2, §3).
+
+The bar: normwise relative error ≤ 8·max(1, κ)·ε with κ = |γΦ′/Φ|, on the stress set
+of :mod:`stress`. References: the sympy closed form at raised precision (itself checked
+against tanh-sinh quadrature of Eq. (13) below), and for the circular arc the exact
+Bessel form Φ = π e^{γ/2} I₁(γ/2), which dafgen never uses.
+"""
+
+import math
+
+import mpmath
+import numpy as np
+import pytest
+import sympy
+from reference import Reference
+from stress import stress_points
+
+from dafgen import daf
+from dafgen.derive import closed_form
+from dafgen.shape_file import read_shape
+from dafgen.validate import validate
+
+EPS = 2.220446049250313e-16
+BAR = 8.0
+ELEMENTARY = ["cosine", "half_sine", "poly2", "poly4", "triangle", "trapezoid", "sin4"]
+
+
+def _radii(mod):
+    return [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES if b["kind"] == "series"]
+
+
+@pytest.fixture(scope="module", params=ELEMENTARY)
+def case(request):
+    name = request.param
+    valid = validate(read_shape(f"shapes/{name}.py").expr, name)
+    cf = closed_form(valid.pieces)
+    ref = Reference(cf.expr, [complex(sympy.N(p)) for p in cf.removable], valid.pieces)
+    return name, daf(name), ref, [complex(sympy.N(p)) for p in cf.removable]
+
+
+def _worst(values, points, reference):
+    worst, where = 0.0, None
+    for z, got in zip(points, values):
+        ref, kappa = reference(z)
+        if ref == 0:
+            err = 0.0 if got == 0 else math.inf
+        else:
+            err = abs(got - ref) / abs(ref) / (max(1.0, kappa) * EPS)
+        if err > worst:
+            worst, where = err, (z, got, ref, kappa)
+    return worst, where
+
+
+def test_elementary_shapes_meet_the_bar(case):
+    name, mod, ref, removable = case
+    z = stress_points(removable, _radii(mod), seed=hash(name) % 1000)
+    worst, where = _worst(mod.phi(z), z, ref.phi_and_kappa)
+    assert worst <= BAR, f"{name}: err/(max(1,kappa) eps) = {worst:.3g} at {where}"
+
+
+def test_closed_form_matches_direct_quadrature(case):
+    """The derived closed form against tanh-sinh quadrature of Eq. (13) itself."""
+    name, mod, ref, _ = case
+    rng = np.random.default_rng(3)
+    z = 10 ** rng.uniform(-1, 1.5, 12) * np.exp(1j * rng.uniform(0, 2 * np.pi, 12))
+    for g in z:
+        closed, _ = ref.phi_and_kappa(g)
+        quad = ref.phi_quad(g)
+        assert abs(closed - quad) <= 1e-25 + 1e-20 * abs(quad), (name, g, closed, quad)
+
+
+def _bessel(z):
+    z = complex(z)
+    digits = 40 + int(abs(math.log10(abs(z)))) if z != 0 else 40
+    with mpmath.workdps(digits):
+        g = mpmath.mpc(z.real, z.imag)
+        if g == 0:
+            return 0j, 1.0
+        f = lambda q: mpmath.pi * mpmath.exp(q / 2) * mpmath.besseli(1, q / 2)  # noqa: E731
+        v = f(g)
+        return complex(v), float(abs(g * mpmath.diff(f, g) / v))
+
+
+def test_circular_arc_fallback_meets_the_bar():
+    mod = daf("circular_arc")
+    assert mod.CLOSED_FORM is None and "no elementary closed form" in mod.METHOD
+    z = stress_points((), _radii(mod), seed=11, n=800)
+    z = z[np.abs(z) < 1e12]   # mpmath's besseli is slow beyond; the rule is fixed there
+    rng = np.random.default_rng(5)
+    for s in (10.0, 40.0, 160.0):           # the Laguerre band edges, |γ| − |Re γ| = s
+        a = np.geomspace(s / 2 + 1e-9, 1e4, 30)
+        c = s / a - 1
+        z = np.concatenate([z, a * (c + 1j * np.sqrt(1 - c * c))])
+    a = np.geomspace(2, 1e3, 40)                # around the Gauss–Jacobi region
+    z = np.concatenate([z, -a + 1e-9j * a, -a, -a + 1j * rng.uniform(0, 5, 40), 45 * np.exp(
+        1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 40)) * (1 + 1e-9)])
+    worst, where = _worst(mod.phi(z), z, _bessel)
+    assert worst <= BAR, f"circular_arc: {worst:.3g} at {where}"
+
+
+@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc"])
+def test_phi_api_contract(name):
+    mod = daf(name)
+    assert mod.phi(0) == 0 and mod.phi(0j) == 0 and mod.phi(np.zeros(3)).tolist() == [0, 0, 0]
+    scalar = mod.phi(1.5j)
+    assert isinstance(scalar, np.complex128) and np.ndim(scalar) == 0
+    grid = mod.phi(np.ones((2, 3, 4)) * (-1 + 2j))
+    assert grid.shape == (2, 3, 4) and grid.dtype == np.complex128
+    assert mod.phi(np.array([], dtype=complex)).shape == (0,)
+    out = mod.phi(np.array([np.nan, complex(np.nan, 1.0), 1 + 1j]))
+    assert np.isnan(out[0]) and np.isnan(out[1]) and np.isfinite(out[2])
+    # No overflow and no NaN up to Re γ = 700; signed infinities (never NaN) beyond.
+    im = np.linspace(-50, 50, 7)
+    with np.errstate(all="raise"):
+        fine = mod.phi(700 + 1j * im)
+    assert np.all(np.isfinite(fine))
+    with np.errstate(over="ignore", invalid="ignore"):
+        huge = mod.phi(np.array([720 + 3j, 1e4 + 1j, 1e4 + 0j, 800 - 2j]))
+    assert not np.any(np.isnan(huge.real)) and not np.any(np.isnan(huge.imag))
+    assert np.all(np.isinf(huge.real) | np.isinf(huge.imag) | (np.abs(huge) > 1e300))
+    # Φ is real for real γ and Φ(conj γ) = conj Φ(γ).
+    g = np.array([-3.0, -40.0, 2.0, -1e3])
+    assert np.all(mod.phi(g + 0j).imag == 0)
+    z = np.array([-2 + 5j, -30 + 7j, 1 + 100j])
+    assert np.allclose(mod.phi(np.conj(z)), np.conj(mod.phi(z)), rtol=1e-14, atol=0)
+
+
+@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc"])
+def test_shape_and_slope(name):
+    mod = daf(name)
+    x = np.linspace(-0.5, 1.5, 4001)
+    r = mod.shape(x)
+    assert np.all(r[(x < 0) | (x > 1)] == 0)
+    assert abs(r.max() - r.min() - 1) < 1e-6
+    assert mod.shape(0.0) == 0 and abs(mod.shape(1.0)) < 1e-15
+    inside = (x > 0.001) & (x < 0.999)
+    h = 1e-6
+    fd = (mod.shape(x[inside] + h) - mod.shape(x[inside] - h)) / (2 * h)
+    slope = mod.slope(x[inside])
+    ok = np.abs(fd - slope) < 1e-5 * np.maximum(1, np.abs(slope))
+    # Kinks (breakpoints) may disagree within h of the kink.
+    assert ok.mean() > 0.995, name
