@@ -21,9 +21,8 @@ an error naming the shape. R_L = 45 keeps e^{−R_L}, the weight of the far end 
 rays near the negative real axis, below 1e-19.
 """
 
-from dataclasses import dataclass
-
 import functools
+from dataclasses import dataclass
 
 import mpmath
 import numpy as np

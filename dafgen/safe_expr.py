@@ -105,7 +105,7 @@ def convert(node, source="<expression>", names=None):
         return tuple(convert(e, source, names) for e in node.elts)
     if isinstance(node, ast.Call):
         if not isinstance(node.func, ast.Name):
-            fail("only plain calls of whitelisted functions are allowed (no attributes)")
+            fail("attribute access is not allowed: only plain calls of whitelisted functions")
         fname = node.func.id
         if fname.startswith("_"):
             fail(f"name {fname!r} is not allowed (no dunders or private names)")

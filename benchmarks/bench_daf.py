@@ -1,0 +1,113 @@
+"""DAF engine benchmark (issue 2, §8): accuracy, throughput ratios, derivation times.
+
+Run from the repository root:  python benchmarks/bench_daf.py [--points 1000000] [--quick]
+
+* accuracy: worst err / (max(1, κ) ε) per shape on a stress set (mpmath references, as
+  in tests/), for the generated ``phi`` and for naive ``sympy.lambdify`` of the closed form;
+* throughput over 1e6 points with |γ| log-uniform in [1e-3, 1e3] and angles over the
+  closed left half-plane, as ratios measured in this same run: against one ``np.exp`` on
+  the same array (goal ≤ 4×) and against naive lambdify (goal ≤ 2×);
+* derivation time per shape, with the cache off.
+"""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+
+from reference import Reference  # noqa: E402
+from stress import stress_points  # noqa: E402
+
+from dafgen import daf  # noqa: E402
+from dafgen.build import build  # noqa: E402
+from dafgen.derive import closed_form  # noqa: E402
+from dafgen.shape_file import discover, read_shape  # noqa: E402
+from dafgen.symbols import gamma  # noqa: E402
+from dafgen.validate import validate  # noqa: E402
+
+EPS = 2.220446049250313e-16
+
+
+def best_time(fn, arg, repeat=5):
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(arg)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def worst_error(values, points, ref):
+    worst = 0.0
+    for z, got in zip(points, values):
+        r, kappa = ref.phi_and_kappa(z)
+        if r == 0:
+            err = 0.0 if got == 0 else math.inf
+        else:
+            err = abs(got - r) / abs(r) / (max(1.0, kappa) * EPS)
+        worst = max(worst, err if np.isfinite(err) else math.inf)
+    return worst
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=1_000_000)
+    ap.add_argument("--stress", type=int, default=4000)
+    ap.add_argument("--quick", action="store_true", help="fewer accuracy points")
+    args = ap.parse_args()
+    n_stress = 600 if args.quick else args.stress
+
+    rng = np.random.default_rng(2026)
+    mag = 10 ** rng.uniform(-3, 3, args.points)
+    ang = rng.uniform(np.pi / 2, 3 * np.pi / 2, args.points)
+    g = mag * np.exp(1j * ang)
+
+    t_exp = best_time(np.exp, g)
+    print(f"baseline: one np.exp over {args.points:.0e} points: {t_exp * 1e9 / args.points:.1f} "
+          "ns/point\n")
+    header = (f"{'shape':13s} {'derive s':>8s} {'ours err':>9s} {'naive err':>10s} "
+              f"{'ns/pt':>7s} {'x np.exp':>8s} {'x naive':>8s}")
+    print("accuracy: worst err/(max(1,kappa) eps); throughput as ratios in this run")
+    print(header)
+    print("-" * len(header))
+    for path in discover(ROOT / "shapes"):
+        src = read_shape(path)
+        built = build(src, f"shapes/{path.name}", log=lambda m: None)
+        mod = daf(src.name)
+        t_ours = best_time(mod.phi, g)
+        valid = validate(src.expr, str(path))
+        try:
+            cf = closed_form(valid.pieces)
+        except Exception:
+            cf = None
+        if cf is None:
+            ours_err = naive_err = float("nan")
+            naive_ratio = float("nan")
+        else:
+            removable = [complex(sympy.N(p)) for p in cf.removable]
+            ref = Reference(cf.expr, removable, valid.pieces)
+            radii = [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES
+                     if b["kind"] == "series"]
+            z = stress_points(removable, radii, seed=7, n=n_stress)
+            naive = sympy.lambdify(gamma, cf.expr, "numpy")
+            with np.errstate(all="ignore"):
+                naive_vals = naive(z)
+                t_naive = best_time(naive, g)
+            ours_err = worst_error(mod.phi(z), z, ref)
+            naive_err = worst_error(naive_vals, z, ref)
+            naive_ratio = t_ours / t_naive
+        print(f"{src.name:13s} {built.seconds:8.2f} {ours_err:9.3g} {naive_err:10.3g} "
+              f"{t_ours * 1e9 / args.points:7.1f} {t_ours / t_exp:8.2f} {naive_ratio:8.2f}")
+    print("\n(nan: no closed form, so no naive lambdify; the arc's accuracy is tested against "
+          "the Bessel form in tests/test_phi_accuracy.py)")
+
+
+if __name__ == "__main__":
+    main()
