@@ -72,8 +72,9 @@ def _new(args):
         print(f"error: {path} exists (use --force to overwrite)", file=sys.stderr)
         return 2
     description = args.description or f"User shape {args.name}."
-    text = (f'"""{description}"""\n\nfrom dafgen import xi  # noqa: F401\n'
-            f"{_sympy_imports(expr)}\nr = {expr}\n")
+    imports = _sympy_imports(expr)
+    text = (f'"""{description}"""\n\n' + (imports + "\n" if imports else "")
+            + f"from dafgen import xi\n\nr = {expr}\n")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text, encoding="utf-8")
     print(f"wrote {path}; run `dafgen generate` to add it to the library")

@@ -1,6 +1,7 @@
 """Triangular (V-shaped) pothole: straight ramps down to the deepest point at mid-width."""
 
-from dafgen import xi
 from sympy import Abs
+
+from dafgen import xi
 
 r = 1 - Abs(2 * xi - 1)

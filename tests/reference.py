@@ -61,5 +61,5 @@ class Reference:
                 a, b = mpmath.mpf(sympy.N(lo, dps)), mpmath.mpf(sympy.N(hi, dps))
                 n = max(1, int(abs(g) * float(b - a) / 3))
                 pts = mpmath.linspace(a, b, n + 1)
-                total += mpmath.quad(lambda t: mpmath.exp(g * (1 - t)) * f(t), pts)
+                total += mpmath.quad(lambda t, f=f: mpmath.exp(g * (1 - t)) * f(t), pts)
             return complex(g * total)
