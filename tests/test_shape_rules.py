@@ -12,8 +12,6 @@ from dafgen.symbols import xi
 from dafgen.validate import validate
 
 
-
-
 def _write(tmp_path, body, name="bad"):
     path = tmp_path / f"{name}.py"
     path.write_text(body, encoding="utf-8")
