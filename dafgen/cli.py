@@ -116,6 +116,7 @@ def parser():
     n.add_argument("--shapes", default="shapes")
     n.add_argument("--force", action="store_true")
     n.set_defaults(func=_new)
+    from dafgen.commands import register; register(sub)  # noqa: E702, I001
     return p
 
 

@@ -1,0 +1,207 @@
+"""Vehicles for the command line: built-in names and validated TOML vehicle files.
+
+A vehicle is named either by a built-in (``quarter-car``, ``half-car``, ``sdof``,
+``golden-car``) or by the path of a TOML file in one of two forms (SI units throughout):
+
+1. **A built-in family with named parameters**, the keyword arguments of the model function in
+   :mod:`dafgen.models` (parameters left out take that function's defaults)::
+
+       family = "quarter-car"      # or "half-car", "sdof", "golden-car"
+       k1 = 2.0e6                  # N/m
+
+2. **Explicit matrices** (the arguments of :class:`dafgen.Vehicle`)::
+
+       M = [[3.6e4, 0.0], [0.0, 4.0e3]]   # mass matrix [kg]
+       K = [[8e6, -8e6], [-8e6, 8e6]]      # free-free stiffness K̄ [N/m]
+       C = [[1.6e5, -1.6e5], [-1.6e5, 1.6e5]]  # free-free damping C̄ [N·s/m]
+       contact = [[0.0, 1.0]]              # S_v (m × n)
+       K_int = [[2.4e7]]                   # tyre stiffness (m × m) [N/m]
+       C_int = [[8.0e4]]                   # tyre damping (m × m) [N·s/m]
+       axle_positions = [0.0]              # l_i [m], starting at 0
+
+Both forms may also set ``name`` and ``description`` (strings) and the :class:`dafgen.Vehicle`
+options ``repeat_rtol`` and ``max_condition`` (numbers). Any other key, a value of the wrong
+type or a missing required key is a :class:`VehicleFileError` naming the file, the key and the
+rule.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import tomllib
+from pathlib import Path
+
+__all__ = ["BUILTINS", "VehicleFileError", "load_vehicle", "load_vehicle_file"]
+
+
+class VehicleFileError(ValueError):
+    """A vehicle name or file that cannot be used; the message names file, key and rule."""
+
+
+def _families():
+    from dafgen import models
+
+    return {"quarter-car": models.quarter_car, "half-car": models.half_car,
+            "sdof": models.sdof, "golden-car": models.golden_car}
+
+
+SDOF_DEFAULTS = {"f0": 2.0, "zeta": 0.1, "k": 1.0e6}
+"""Parameters of the built-in name ``sdof`` (f0 [Hz], ζ [-], k [N/m]); in a file they are
+required, as :func:`dafgen.models.sdof` has no defaults."""
+
+BUILTINS = ("quarter-car", "half-car", "sdof", "golden-car")
+"""Built-in vehicle names; each is the model function's defaults (``sdof``: SDOF_DEFAULTS)."""
+
+_MATRIX_KEYS = {"M": "matrix", "K": "matrix", "C": "matrix", "contact": "matrix",
+                "K_int": "matrix", "C_int": "matrix", "axle_positions": "vector"}  # all required
+_COMMON_KEYS = {"name": "string", "description": "string", "repeat_rtol": "number",
+                "max_condition": "number"}
+
+
+def load_vehicle(spec):
+    """A :class:`dafgen.Vehicle` from a built-in name or a TOML file path (str or Path).
+
+    Returns (vehicle, label). Raises :class:`VehicleFileError` for an unknown name, a missing
+    or invalid file; the message says which key broke which rule.
+    """
+    spec = str(spec)
+    families = _families()
+    if spec in families:
+        kwargs = SDOF_DEFAULTS if spec == "sdof" else {}
+        try:
+            return families[spec](**kwargs), f"{spec} (built-in)"
+        except ValueError as exc:  # pragma: no cover - built-ins are valid
+            raise VehicleFileError(f"built-in vehicle {spec}: {exc}") from None
+    path = Path(spec)
+    if not path.is_file():
+        raise VehicleFileError(
+            f"unknown vehicle {spec!r}: not a built-in ({', '.join(BUILTINS)}) and no such "
+            "file (a vehicle file is TOML, see examples/)")
+    return load_vehicle_file(path)
+
+
+def load_vehicle_file(path):
+    """Read and validate a TOML vehicle file; returns (vehicle, label)."""
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise VehicleFileError(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise VehicleFileError(f"{path}: cannot be read: {exc.strerror}") from None
+    where = str(path)
+    common = {}
+    for key, kind in _COMMON_KEYS.items():
+        if key in data:
+            common[key] = _check(where, key, data[key], kind)
+    label = common.get("name", path.name)
+    options = {k: common[k] for k in ("repeat_rtol", "max_condition") if k in common}
+    for k, v in options.items():
+        if not v > 0:
+            raise VehicleFileError(f"{where}: key {k!r}: must be > 0; got {v!r}")
+    if "family" in data:
+        vehicle = _from_family(where, data, options)
+    else:
+        vehicle = _from_matrices(where, data, options)
+    return vehicle, label
+
+
+def _from_family(where, data, options):
+    family = data["family"]
+    families = _families()
+    if not isinstance(family, str) or family not in families:
+        raise VehicleFileError(f"{where}: key 'family': must be one of "
+                               f"{', '.join(repr(f) for f in families)}; got {family!r}")
+    func = families[family]
+    params = {name: p for name, p in inspect.signature(func).parameters.items()
+              if p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD}
+    given = {k: v for k, v in data.items() if k not in _COMMON_KEYS and k != "family"}
+    unknown = sorted(set(given) - set(params))
+    if unknown:
+        raise VehicleFileError(
+            f"{where}: unknown key {unknown[0]!r} for family {family!r}; its parameters are "
+            f"{', '.join(params)} (plus {', '.join(_COMMON_KEYS)})")
+    kwargs = {}
+    for name, p in params.items():
+        if name not in given:
+            if p.default is inspect.Parameter.empty:
+                raise VehicleFileError(f"{where}: missing key {name!r}: family {family!r} "
+                                       "requires it (no default)")
+            continue
+        if isinstance(p.default, tuple):
+            kwargs[name] = tuple(_check(where, name, given[name], "vector",
+                                        length=len(p.default)))
+        else:
+            kwargs[name] = _check(where, name, given[name], "number")
+    try:
+        return func(**kwargs, **options)
+    except ValueError as exc:
+        raise VehicleFileError(f"{where}: family {family!r}: {exc}") from None
+
+
+def _from_matrices(where, data, options):
+    from dafgen.vehicle import Vehicle
+
+    allowed = set(_MATRIX_KEYS) | set(_COMMON_KEYS)
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise VehicleFileError(
+            f"{where}: unknown key {unknown[0]!r}; a matrix vehicle file has "
+            f"{', '.join(_MATRIX_KEYS)} (plus optional {', '.join(_COMMON_KEYS)}), or "
+            "'family' with the parameters of a built-in")
+    args = {}
+    for key, kind in _MATRIX_KEYS.items():
+        if key not in data:
+            raise VehicleFileError(f"{where}: missing key {key!r}: a matrix vehicle file "
+                                   f"needs {', '.join(_MATRIX_KEYS)} (or 'family')")
+        args[key] = _check(where, key, data[key], kind)
+    try:
+        return Vehicle(args["M"], args["K"], args["C"], args["contact"], args["K_int"],
+                       args["C_int"], args["axle_positions"], **options)
+    except ValueError as exc:
+        raise VehicleFileError(f"{where}: {exc}") from None
+
+
+def _is_number(x):
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _check(where, key, value, kind, length=None):
+    """Validate one value: 'number' (finite int/float), 'string', 'vector' (list of numbers,
+    optionally of a given length) or 'matrix' (non-empty rectangular list of lists)."""
+    def fail(rule):
+        raise VehicleFileError(f"{where}: key {key!r}: {rule}; got {value!r}")
+
+    if kind == "string":
+        if not isinstance(value, str):
+            fail("must be a string")
+        return value
+    if kind == "number":
+        if not _is_number(value):
+            fail("must be a number")
+        if not math.isfinite(value):
+            fail("must be finite")
+        return float(value)
+    if kind == "vector":
+        what = f"an array of {length} numbers" if length else "an array of numbers"
+        if not isinstance(value, list) or not value or not all(map(_is_number, value)):
+            fail(f"must be {what}, e.g. [0.0, 4.5]")
+        if length is not None and len(value) != length:
+            fail(f"must be {what}")
+        if not all(math.isfinite(v) for v in value):
+            fail("every entry must be finite")
+        return [float(v) for v in value]
+    if kind == "matrix":
+        if (not isinstance(value, list) or not value
+                or not all(isinstance(row, list) and row for row in value)):
+            fail("must be a matrix: an array of rows, each an array of numbers, e.g. [[1.0]]")
+        if not all(_is_number(x) for row in value for x in row):
+            fail("every matrix entry must be a number")
+        if len({len(row) for row in value}) != 1:
+            fail("every row of the matrix must have the same length")
+        if not all(math.isfinite(x) for row in value for x in row):
+            fail("every matrix entry must be finite")
+        return [[float(x) for x in row] for row in value]
+    raise AssertionError(kind)  # pragma: no cover
