@@ -20,7 +20,7 @@ from dafgen.moments import ShapeQuadrature
 from dafgen.outer import u_form
 from dafgen.printer import horner, number, print_expr
 from dafgen.render import header, render
-from dafgen.series import choose_radius
+from dafgen.series import choose_radius, truncated
 from dafgen.symbols import xi
 from dafgen.validate import validate
 
@@ -165,7 +165,9 @@ def build(source, rel_source, log=print):
         method = fb.method
         removable = []
         outer_meta = fb.meta
-    series = [_series_code(zero, "_series_0")]
+    # Two truncations of the series about 0: fewer terms on the inner half of the disk.
+    core = truncated(zero, zero.radius / 2)
+    series = [_series_code(core, "_series_0_core"), _series_code(zero, "_series_0")]
     disk_ctx = []
     for i, b in enumerate(disks, start=1):
         fn = f"_series_{i}"
@@ -191,6 +193,8 @@ def build(source, rel_source, log=print):
         series=series,
         outer_code=outer_code,
         r0sq=number(zero.radius**2),
+        coresq=number((zero.radius / 2) ** 2),
+        scalar_path=cf is not None,
         disks=disk_ctx,
         ring_lo=number(max(ring_lo, 0.0) ** 2),
         ring_hi=number(ring_hi**2),

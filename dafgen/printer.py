@@ -64,7 +64,7 @@ def horner(target, variable, coeffs):
     while len(coeffs) > 1 and coeffs[-1] == 0:
         coeffs.pop()
     if len(coeffs) == 1:
-        return [f"{target} = np.full_like({variable}, {number(coeffs[0])})"]
+        return [f"{target} = {variable} * 0 + {number(coeffs[0])}"]
     lines = [f"{target} = {number(coeffs[-1])} * {variable}"]
     for k in range(len(coeffs) - 2, -1, -1):
         if coeffs[k] != 0:

@@ -77,6 +77,13 @@ def make_branch(raw, center, radius, symmetric):
     return branch
 
 
+def truncated(branch, radius):
+    """A copy of ``branch`` valid (and shorter) on the smaller disk |h| < ``radius``."""
+    return make_branch(branch.coeffs if not branch.even else
+                       [c for k in branch.coeffs for c in (k, 0.0)],
+                       branch.center, radius, branch.even)
+
+
 def series_error(branch, z, phi, dphi):
     """Rounding-error estimate of the series branch at points z, over max(1, κ)."""
     h = z - branch.center

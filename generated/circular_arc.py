@@ -49,6 +49,27 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 1.439789303889479e-17 * x
+    t += 1.2900512162849733e-14
+    t *= x
+    t += 8.66914417343502e-12
+    t *= x
+    t += 4.16118920324881e-09
+    t *= x
+    t += 1.331580545039619e-06
+    t *= x
+    t += 0.0002556634646476069
+    t *= x
+    t += 0.02454369260617026
+    t *= x
+    t += 0.7853981633974483
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -280,6 +301,8 @@ def _outer(g):
 _outer_large = _outer
 
 
+
+
 def phi(gamma):
     """Pothole DAF Phi(gamma) of this shape, to machine precision.
 
@@ -297,7 +320,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 4.0
-        idx = np.flatnonzero(inner)
+        core = a2 < 1.0
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

@@ -55,6 +55,35 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 7.479790803396139e-32 * x
+    t += 1.7909069388702027e-28
+    t *= x
+    t += 3.6138602299678033e-25
+    t *= x
+    t += 6.047395352022537e-22
+    t *= x
+    t += 8.229267095626144e-19
+    t *= x
+    t += 8.888315016911184e-16
+    t *= x
+    t += 7.388185894270992e-13
+    t *= x
+    t += 4.537513595863347e-10
+    t *= x
+    t += 1.9457086363088974e-07
+    t *= x
+    t += 5.351411398837625e-05
+    t *= x
+    t += 0.008168185378041112
+    t *= x
+    t += 0.5
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -211,6 +240,24 @@ def _outer_large(g):
     return np.exp(1.0 * g + np.log(acc / q))
 
 
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 15.37645610180688:
+        return _series_0_core(g)
+    if a2 < 61.50582440722752:
+        return _series_0(g)
+    d = g - (-6.283185307179586j)
+    if d.real * d.real + d.imag * d.imag < 5.1433723885954805:
+        return _series_1(g)
+    d = g - (6.283185307179586j)
+    if d.real * d.real + d.imag * d.imag < 5.1433723885954805:
+        return _series_2(g)
+    return _outer(g)
+
+
 def phi(gamma):
     """Pothole DAF Phi(gamma) of this shape, to machine precision.
 
@@ -221,6 +268,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -228,7 +279,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 61.50582440722752
-        idx = np.flatnonzero(inner)
+        core = a2 < 15.37645610180688
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

@@ -55,6 +55,25 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 4.354112998147317e-15 * x
+    t += 3.1594810404653423e-12
+    t *= x
+    t += 1.659713102226905e-09
+    t *= x
+    t += 5.923418231369701e-07
+    t *= x
+    t += 0.00013050766834747508
+    t *= x
+    t += 0.015074402679548689
+    t *= x
+    t += 0.6366197723675814
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -179,6 +198,24 @@ def _outer_large(g):
     return np.exp(1.0 * g + np.log(acc / q))
 
 
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 0.25:
+        return _series_0_core(g)
+    if a2 < 1.0:
+        return _series_0(g)
+    d = g - (-3.141592653589793j)
+    if d.real * d.real + d.imag * d.imag < 1.9985948912205949:
+        return _series_1(g)
+    d = g - (3.141592653589793j)
+    if d.real * d.real + d.imag * d.imag < 1.9985948912205949:
+        return _series_2(g)
+    return _outer(g)
+
+
 def phi(gamma):
     """Pothole DAF Phi(gamma) of this shape, to machine precision.
 
@@ -189,6 +226,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -196,7 +237,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 1.0
-        idx = np.flatnonzero(inner)
+        core = a2 < 0.25
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

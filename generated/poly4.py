@@ -46,6 +46,35 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 1.0930294942871895e-31 * x
+    t += 2.5970380784263625e-28
+    t *= x
+    t += 5.194076156852725e-25
+    t *= x
+    t += 8.601390115748113e-22
+    t *= x
+    t += 1.1560268315565464e-18
+    t *= x
+    t += 1.2300125487761653e-15
+    t *= x
+    t += 1.0036902398013508e-12
+    t *= x
+    t += 6.022141438808106e-10
+    t *= x
+    t += 2.505210838544172e-07
+    t *= x
+    t += 6.613756613756614e-05
+    t *= x
+    t += 0.009523809523809525
+    t *= x
+    t += 0.5333333333333333
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -101,7 +130,7 @@ def _outer(g):
     m *= u
     m *= u
     acc += m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     acc /= q
     return acc
 
@@ -124,8 +153,20 @@ def _outer_large(g):
     m *= u
     m *= u
     acc += np.exp(-1.0 * g) * m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     return np.exp(1.0 * g + np.log(acc / q))
+
+
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 15.37645610180688:
+        return _series_0_core(g)
+    if a2 < 61.50582440722752:
+        return _series_0(g)
+    return _outer(g)
 
 
 def phi(gamma):
@@ -138,6 +179,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -145,7 +190,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 61.50582440722752
-        idx = np.flatnonzero(inner)
+        core = a2 < 15.37645610180688
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

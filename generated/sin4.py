@@ -74,6 +74,33 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 8.38288862027791e-30 * x
+    t += 1.98868788962492e-26
+    t *= x
+    t += 3.96604349570808e-23
+    t *= x
+    t += 6.535955488331439e-20
+    t *= x
+    t += 8.714236568520434e-17
+    t *= x
+    t += 9.150801279680182e-14
+    t *= x
+    t += 7.305180024844786e-11
+    t *= x
+    t += 4.2204279079049527e-08
+    t *= x
+    t += 1.637941680748799e-05
+    t *= x
+    t += 0.0037514237919135424
+    t *= x
+    t += 0.375
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -332,6 +359,30 @@ def _outer_large(g):
     return np.exp(1.0 * g + np.log(acc / q))
 
 
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 15.37645610180688:
+        return _series_0_core(g)
+    if a2 < 61.50582440722752:
+        return _series_0(g)
+    d = g - (-6.283185307179586j)
+    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+        return _series_1(g)
+    d = g - (6.283185307179586j)
+    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+        return _series_2(g)
+    d = g - (-12.566370614359172j)
+    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+        return _series_3(g)
+    d = g - (12.566370614359172j)
+    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+        return _series_4(g)
+    return _outer(g)
+
+
 def phi(gamma):
     """Pothole DAF Phi(gamma) of this shape, to machine precision.
 
@@ -342,6 +393,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -349,7 +404,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 61.50582440722752
-        idx = np.flatnonzero(inner)
+        core = a2 < 15.37645610180688
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

@@ -43,6 +43,33 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 1.6969278853016303e-27 * x
+    t += 3.135920489050152e-24
+    t *= x
+    t += 4.7665855059936865e-21
+    t *= x
+    t += 5.834233890809254e-18
+    t *= x
+    t += 5.600608144033136e-15
+    t *= x
+    t += 4.076496117845529e-12
+    t *= x
+    t += 2.150813107768064e-09
+    t *= x
+    t += 7.720220656622024e-07
+    t *= x
+    t += 0.0001708984375
+    t *= x
+    t += 0.01953125
+    t *= x
+    t += 0.75
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -91,7 +118,7 @@ def _outer(g):
     acc *= e
     m = 4.0 * u
     acc += m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     acc /= q
     return acc
 
@@ -108,8 +135,20 @@ def _outer_large(g):
     acc += np.exp(-0.75 * g) * m
     m = 4.0 * u
     acc += np.exp(-1.0 * g) * m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     return np.exp(1.0 * g + np.log(acc / q))
+
+
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 7.271077167244769:
+        return _series_0_core(g)
+    if a2 < 29.084308668979077:
+        return _series_0(g)
+    return _outer(g)
 
 
 def phi(gamma):
@@ -122,6 +161,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -129,7 +172,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 29.084308668979077
-        idx = np.flatnonzero(inner)
+        core = a2 < 7.271077167244769
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

@@ -43,6 +43,33 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
+def _series_0_core(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 8.48464144940431e-28 * x
+    t += 1.5679617398499164e-24
+    t *= x
+    t += 2.3833018445718728e-21
+    t *= x
+    t += 2.9171614577559724e-18
+    t *= x
+    t += 2.8004749994457335e-15
+    t *= x
+    t += 2.038745799596494e-12
+    t *= x
+    t += 1.0764577821869488e-09
+    t *= x
+    t += 3.875248015873016e-07
+    t *= x
+    t += 8.680555555555556e-05
+    t *= x
+    t += 0.010416666666666666
+    t *= x
+    t += 0.5
+    return g * np.exp(0.5 * h) * t
+
+
 def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
@@ -89,7 +116,7 @@ def _outer(g):
     acc *= e
     m = 2.0 * u
     acc += m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     acc /= q
     return acc
 
@@ -104,8 +131,20 @@ def _outer_large(g):
     acc += np.exp(-0.5 * g) * m
     m = 2.0 * u
     acc += np.exp(-1.0 * g) * m
-    q = np.full_like(u, 1.0)
+    q = u * 0 + 1.0
     return np.exp(1.0 * g + np.log(acc / q))
+
+
+
+
+def _phi_scalar(g):
+    # The same branches as phi, in plain complex arithmetic for one value.
+    a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 10.573712634405641:
+        return _series_0_core(g)
+    if a2 < 42.294850537622565:
+        return _series_0(g)
+    return _outer(g)
 
 
 def phi(gamma):
@@ -118,6 +157,10 @@ def phi(gamma):
     overflow; beyond, the result is computed in logarithmic form and is finite where
     representable, otherwise +-inf in each component (never NaN).
     """
+    if np.ndim(gamma) == 0:
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)
@@ -125,7 +168,11 @@ def phi(gamma):
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
         inner = a2 < 42.294850537622565
-        idx = np.flatnonzero(inner)
+        core = a2 < 10.573712634405641
+        idx = np.flatnonzero(core)
+        if idx.size:
+            out[idx] = _series_0_core(flat[idx])
+        idx = np.flatnonzero(inner & ~core)
         if idx.size:
             out[idx] = _series_0(flat[idx])
         rest = np.flatnonzero(~inner)

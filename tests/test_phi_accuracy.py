@@ -140,3 +140,16 @@ def test_shape_and_slope(name):
     ok = np.abs(fd - slope) < 1e-5 * np.maximum(1, np.abs(slope))
     # Kinks (breakpoints) may disagree within h of the kink.
     assert ok.mean() > 0.995, name
+
+
+def test_scalar_fast_path_meets_the_bar(case):
+    """A scalar goes through plain complex arithmetic: same bar, same branches."""
+    name, mod, ref, removable = case
+    z = stress_points(removable, _radii(mod), seed=99, n=150)
+    values = [mod.phi(complex(v)) for v in z]
+    assert all(isinstance(v, np.complex128) for v in values)
+    worst, where = _worst(values, z, ref.phi_and_kappa)
+    assert worst <= BAR, f"{name} (scalar): {worst:.3g} at {where}"
+    # and it agrees with the array path to a few ulps
+    arr = mod.phi(z)
+    assert np.all(np.abs(np.array(values) - arr) <= 8 * EPS * np.abs(arr) + 1e-300)
