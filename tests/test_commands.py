@@ -1,0 +1,248 @@
+"""``dafgen forces``, ``map`` and ``verify`` run in-process through dafgen.cli.main.
+
+Expected values come from outside the code under test: the paper's reported frequencies,
+T_p = (b + l_m)/v, and direct time integration (dafgen.simulate) of Eq. (1), against which the
+printed amplitudes and phases must rebuild the force history.
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dafgen import commands, models
+from dafgen.cli import main
+from dafgen.simulate import simulate
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def run_exit(capsys, *argv):
+    """For errors argparse reports itself (bad numbers): SystemExit with status 2."""
+    with pytest.raises(SystemExit) as exc:
+        main(list(argv))
+    return exc.value.code, capsys.readouterr().err
+
+
+QC_CASE = ("--vehicle", "quarter-car", "--shape", "cosine", "--depth", "0.01",
+           "--width", "0.5", "--speed", "10")
+
+
+def _rebuild(harmonics, eigenvalues, t):
+    """Σ_j f_j e^{α_j t} cos(ω_j t + φ_j) from the printed fields."""
+    F = np.zeros_like(t)
+    for h in harmonics:
+        alpha, omega = eigenvalues[h["mode"] - 1]
+        F += h["amplitude_n"] * np.exp(alpha * t) * np.cos(omega * t + h["phase_rad"])
+    return F
+
+
+@pytest.mark.parametrize("vehicle,model,shape,depth,width,speed", [
+    ("quarter-car", models.quarter_car, "cosine", 0.01, 0.5, 10.0),
+    ("half-car", models.half_car, "half_sine", 0.02, 1.5, 20.0),
+    ("sdof", lambda: models.sdof(2.0, 0.1, 1e6), "poly4", -0.01, 0.4, 3.0),
+])
+def test_forces_json_rebuilds_the_simulated_history(capsys, vehicle, model, shape, depth, width,
+                                                    speed):
+    code, out, _ = run(capsys, "forces", "--vehicle", vehicle, "--shape", shape, "--depth",
+                       str(depth), "--width", str(width), "--speed", str(speed), "--json")
+    assert code == 0
+    d = json.loads(out)
+    veh = model()
+    l_m = veh.axle_positions[-1]
+    assert d["passage_time_s"] == pytest.approx((width + l_m) / speed, rel=1e-15)
+    eig = [m["eigenvalue_rad_s"] for m in d["modes"]]
+    t_after = 1.0 + max(c["total_peak_time_s"] for c in d["contacts"])
+    sim = simulate(veh, shape, depth, width, speed, t_after=t_after, n_points=4001)
+    scale = np.max(np.abs(sim.force))
+    for i, contact in enumerate(d["contacts"]):
+        F = _rebuild(contact["harmonics"], eig, sim.t)
+        assert np.max(np.abs(F - sim.force[:, i])) < 1e-7 * scale
+        # the total peak is the maximum after T_p: at least the sampled one, barely more
+        sampled = np.max(np.abs(sim.force[:, i]))
+        assert sampled * (1 - 1e-9) <= contact["total_peak_n"] <= sampled * 1.01
+        for h in contact["harmonics"]:
+            assert h["peak_n"] <= h["amplitude_n"] * (1 + 1e-12) or h["frequency_hz"] == 0
+
+
+def test_forces_table(capsys):
+    code, out, _ = run(capsys, "forces", *QC_CASE)
+    assert code == 0
+    for text in ("freq [Hz]", "damping", "amplitude [N]", "phase [rad]", "peak [N]",
+                 "T_p      0.05 s", "total peak after T_p:", "contact 1 (l = 0 m)"):
+        assert text in out, text
+    rows = [line.split() for line in out.splitlines() if line[:4].strip() in ("1", "2")]
+    assert len(rows) == 2
+    # the paper's damped quarter-car frequencies and modal damping: 2.05 / 13.3 Hz, 10 / 35 %
+    assert round(float(rows[0][1]), 2) == 2.05 and round(float(rows[1][1]), 1) == 13.3
+    assert [round(100 * float(r[2])) for r in rows] == [10, 35]
+
+
+def test_forces_table_and_json_agree(capsys):
+    _, table, _ = run(capsys, "forces", *QC_CASE)
+    _, js, _ = run(capsys, "forces", *QC_CASE, "--json")
+    d = json.loads(js)
+    rows = [line.split() for line in table.splitlines() if line[:4].strip() in ("1", "2")]
+    for row, h in zip(rows, d["contacts"][0]["harmonics"], strict=True):
+        assert float(row[3]) == pytest.approx(h["amplitude_n"], rel=1e-5)
+        assert float(row[4]) == pytest.approx(h["phase_rad"], abs=1e-4)
+        assert float(row[5]) == pytest.approx(h["peak_n"], rel=1e-5)
+
+
+def test_forces_from_a_vehicle_file(capsys, tmp_path):
+    path = tmp_path / "air.toml"
+    path.write_text('family = "quarter-car"\nk1 = 2e6\n')
+    code, out, _ = run(capsys, "forces", "--vehicle", str(path), "--shape", "cosine",
+                       "--depth", "0.01", "--width", "0.5", "--speed", "10", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["vehicle"] == "air.toml"
+    # Section 7.2, air suspension: 1.54 and 12.3 Hz
+    assert [round(m["frequency_hz"], 2) for m in d["modes"]][0] == 1.54
+    assert round(d["modes"][1]["frequency_hz"], 1) == 12.3
+
+
+def test_bump_is_the_negative_of_the_depression(capsys):
+    argv = ["forces", "--vehicle", "quarter-car", "--shape", "poly2", "--width", "0.3",
+            "--speed", "5", "--json"]
+    _, down, _ = run(capsys, *argv, "--depth", "0.01")
+    _, up, _ = run(capsys, *argv, "--depth", "-0.01")
+    h_down = json.loads(down)["contacts"][0]["harmonics"]
+    h_up = json.loads(up)["contacts"][0]["harmonics"]
+    for a, b in zip(h_down, h_up, strict=True):
+        assert a["amplitude_n"] == pytest.approx(b["amplitude_n"], rel=1e-14)
+        dphi = (a["phase_rad"] - b["phase_rad"]) % (2 * np.pi)
+        assert dphi == pytest.approx(np.pi, abs=1e-12)
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (("--shape", "squircle"), "known shapes"),
+    (("--vehicle", "lorry"), "unknown vehicle 'lorry'"),
+    (("--package", "/nonexistent/pkg"), "--package /nonexistent/pkg"),
+])
+def test_forces_bad_names_exit_2(capsys, argv, needle):
+    base = dict(zip(QC_CASE[::2], QC_CASE[1::2], strict=True))
+    base.update(dict(zip(argv[::2], argv[1::2], strict=True)))
+    code, out, err = run(capsys, "forces", *[x for kv in base.items() for x in kv])
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and needle in err, err
+    if needle == "known shapes":
+        assert "cosine" in err and "half_sine" in err
+
+
+def test_bad_vehicle_file_exit_2(capsys, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('family = "quarter-car"\nk1 = "soft"\n')
+    code, _, err = run(capsys, "forces", *QC_CASE[2:], "--vehicle", str(path))
+    assert code == 2
+    assert str(path) in err and "'k1'" in err and "must be a number" in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("option,value,needle", [
+    ("--depth", "0", "depth != 0"),
+    ("--depth", "nan", "depth != 0"),
+    ("--width", "-0.5", "> 0"),
+    ("--width", "0", "> 0"),
+    ("--speed", "0", "> 0"),
+    ("--speed", "fast", "not a number"),
+    ("--speed", "inf", "> 0"),
+])
+def test_forces_bad_numbers_exit_2(capsys, option, value, needle):
+    argv = dict(zip(QC_CASE[::2], QC_CASE[1::2], strict=True))
+    argv[option] = value
+    code, err = run_exit(capsys, "forces", *[x for kv in argv.items() for x in kv])
+    assert code == 2
+    assert f"argument {option}" in err and needle in err, err
+
+
+@pytest.mark.parametrize("grid,needle", [
+    ("1:2", "start:stop:count"),
+    ("a:2:5", "numbers"),
+    ("2:1:5", "0 < start < stop"),
+    ("0:1:5", "0 < start < stop"),
+    ("1:2:1", "count must be an integer ≥ 2"),
+    ("1:2:2.5", "integer count"),
+])
+def test_map_bad_grids_exit_2(capsys, tmp_path, grid, needle):
+    code, err = run_exit(capsys, "map", "--widths", grid, "--speeds", "1:10:4", "--out",
+                         str(tmp_path / "m.png"))
+    assert code == 2 and "argument --widths" in err and needle in err, err
+
+
+def test_map_writes_png_with_progress(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(commands, "_CHUNK_POINTS", 40)  # several chunks on a small grid
+    out_png = tmp_path / "map.png"
+    code, out, err = run(capsys, "map", "--vehicle", "half-car", "--shape", "cosine",
+                         "--widths", "0.2:3:12", "--speeds", "5:30:9", "--out", str(out_png))
+    assert code == 0
+    assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "12 widths × 9 speeds" in out and "2 contact(s) × 4 mode(s)" in out
+    assert "chunks" in err and "[" + "#" * 30 + "]" in err  # the bar reached the end
+
+
+def test_map_forces_chunks_match_one_call():
+    veh = models.half_car()
+    widths, speeds = np.linspace(0.2, 3, 7), np.linspace(5, 30, 11)
+    calls = []
+    amp, peak, tot = commands.map_forces(veh, "cosine", 0.01, widths, speeds,
+                                         progress=lambda: calls.append(1))
+    res = veh.pothole("cosine", 0.01, widths[None, :], speeds[:, None])
+    np.testing.assert_array_equal(amp, res.amplitude)
+    np.testing.assert_array_equal(peak, res.peak)
+    np.testing.assert_array_equal(tot, res.total_peak)
+    assert amp.shape == (11, 7, 2, 4) and len(calls) >= 1
+
+
+def test_verify_ok_and_fail(capsys):
+    code, out, _ = run(capsys, "verify", *QC_CASE)
+    assert code == 0 and "OK" in out
+    rel = float(out.split("relative disagreement ")[1].split()[0])
+    assert 0 < rel < 1e-7
+    code, out, _ = run(capsys, "verify", *QC_CASE, "--tolerance", "1e-30")
+    assert code == 1 and "FAILED" in out
+
+
+def test_verify_two_axles_from_file(capsys):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "half_car_matrices.toml"
+    code, out, _ = run(capsys, "verify", "--vehicle", str(path), "--shape", "half_sine",
+                       "--depth", "0.02", "--width", "1.5", "--speed", "20", "--t-after", "3")
+    assert code == 0 and "OK" in out and "over 3 s after T_p = 0.325 s" in out
+
+
+def test_user_shape_package(capsys, tmp_path):
+    """A user's own shape via --package: 4ξ(1 − ξ) derived again must equal the library's poly2."""
+    shapes = tmp_path / "shapes"
+    assert main(["new", "mypoly", "4*xi*(1 - xi)", "--shapes", str(shapes)]) == 0
+    assert main(["generate", "--shapes", str(shapes), "--out", str(tmp_path / "userpkg"),
+                 "--no-cache"]) == 0
+    capsys.readouterr()
+    args = ["--depth", "0.01", "--width", "0.4", "--speed", "8", "--json"]
+    _, mine, _ = run(capsys, "forces", "--shape", "mypoly", "--package",
+                     str(tmp_path / "userpkg"), *args)
+    _, lib, _ = run(capsys, "forces", "--shape", "poly2", *args)
+    for a, b in zip(json.loads(mine)["contacts"][0]["harmonics"],
+                    json.loads(lib)["contacts"][0]["harmonics"], strict=True):
+        assert a["amplitude_n"] == pytest.approx(b["amplitude_n"], rel=1e-13)
+
+
+def test_installed_script_smoke():
+    exe = shutil.which("dafgen")
+    cmd = [exe] if exe else [sys.executable, "-m", "dafgen.cli"]
+    proc = subprocess.run(cmd + ["forces", *QC_CASE, "--json"], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["passage_time_s"] == pytest.approx(0.05)
+    proc = subprocess.run(cmd + ["forces", *QC_CASE, "--shape", "nope"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and "unknown shape 'nope'" in proc.stderr
+    assert "Traceback" not in proc.stderr

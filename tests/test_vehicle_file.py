@@ -1,0 +1,146 @@
+"""TOML vehicle files and built-in vehicle names (dafgen.vehicle_file)."""
+
+import numpy as np
+import pytest
+
+from dafgen import models
+from dafgen.vehicle_file import BUILTINS, VehicleFileError, load_vehicle
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+
+
+def _write(tmp_path, text, name="veh.toml"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_builtin_names():
+    for name in BUILTINS:
+        vehicle, label = load_vehicle(name)
+        assert name in label
+        assert np.all(vehicle.eigenvalues.real < 0)
+    sdof, _ = load_vehicle("sdof")
+    # an SDOF oscillator has |λ| = ω0 = 2π f0 exactly: f0 = 2 Hz, ζ = 0.1 (documented defaults)
+    assert sdof.natural_frequency_hz[0] == pytest.approx(2.0, rel=1e-12)
+    assert sdof.damping_ratio[0] == pytest.approx(0.1, rel=1e-12)
+
+
+def test_example_air_suspension_reproduces_paper():
+    """Section 7.2: the air-suspended model has '1.54 and 12.3 Hz … 17% and 37%'."""
+    vehicle, label = load_vehicle(EXAMPLES / "quarter_car_air.toml")
+    assert label == "quarter-car, air suspension"
+    assert round(vehicle.frequency_hz[0], 2) == 1.54
+    assert round(vehicle.frequency_hz[1], 1) == 12.3
+    assert np.round(100 * vehicle.damping_ratio).tolist() == [17, 37]
+
+
+def test_example_half_car_matrices_equal_the_model():
+    """The hand-written matrices of the example equal the half-car model with tyre damping."""
+    vehicle, _ = load_vehicle(EXAMPLES / "half_car_matrices.toml")
+    ref = models.half_car(c_t=(500.0, 500.0))
+    np.testing.assert_allclose(vehicle.K, ref.K, rtol=0, atol=0)
+    np.testing.assert_allclose(vehicle.C, ref.C, rtol=0, atol=0)
+    np.testing.assert_allclose(vehicle.axle_positions, [0.0, 5.0])
+    assert vehicle.n_contacts == 2 and vehicle.n_modes == 4
+
+
+def test_example_sdof():
+    vehicle, label = load_vehicle(EXAMPLES / "sdof.toml")
+    assert label == "sdof.toml"
+    assert vehicle.natural_frequency_hz[0] == pytest.approx(1.5, rel=1e-12)
+    assert vehicle.damping_ratio[0] == pytest.approx(0.3, rel=1e-12)
+
+
+def test_family_parameters_and_options(tmp_path):
+    path = _write(tmp_path, 'family = "half-car"\nk_t = [2.0e6, 1.5e6]\nm_body = 9000\n'
+                            "repeat_rtol = 1e-9\n")
+    vehicle, _ = load_vehicle(path)
+    K = vehicle.K  # supported stiffness: tyre k_t added on the axle DOFs
+    ref = models.half_car(k_t=(2.0e6, 1.5e6), m_body=9000.0)
+    assert K[2, 2] - ref.matrices["K_free"][2, 2] == 2.0e6
+    assert K[3, 3] - ref.matrices["K_free"][3, 3] == 1.5e6
+    assert vehicle.matrices["M"][0, 0] == 9000.0
+
+
+def test_golden_car_family(tmp_path):
+    vehicle, _ = load_vehicle(_write(tmp_path, 'family = "golden-car"\nm_s = 250\n'))
+    # Golden Car ratios: k_t/m_s = 653 s⁻² → tyre stiffness 653·250 N/m
+    assert vehicle.matrices["K_int"][0, 0] == pytest.approx(653 * 250.0)
+
+
+@pytest.mark.parametrize("text,key,rule", [
+    ('family = "quarter-car"\nk3 = 1.0\n', "k3", "unknown key"),
+    ('family = "quarter-car"\nk1 = "stiff"\n', "k1", "must be a number"),
+    ('family = "quarter-car"\nk1 = true\n', "k1", "must be a number"),
+    ('family = "quarter-car"\nk1 = inf\n', "k1", "must be finite"),
+    ('family = "quarter-car"\nk1 = -4e6\n', "quarter-car", "not asymptotically stable"),
+    ('family = "half-car"\nk_t = [1.0e6]\n', "k_t", "array of 2 numbers"),
+    ('family = "half-car"\nk_t = 1.0e6\n', "k_t", "array of 2 numbers"),
+    ('family = "sdof"\nf0 = 2.0\nk = 1e5\n', "zeta", "missing key"),
+    ('family = "sdof"\nf0 = 2.0\nzeta = 0.0\nk = 1e5\n', "sdof", "zeta must be finite and > 0"),
+    ('family = "truck"\n', "family", "must be one of"),
+    ('family = 3\n', "family", "must be one of"),
+    ('family = "sdof"\nf0 = 2.0\nzeta = 0.2\nk = 1e5\nname = 5\n', "name", "must be a string"),
+    ('family = "sdof"\nf0 = 2.0\nzeta = 0.2\nk = 1e5\nrepeat_rtol = 0\n', "repeat_rtol",
+     "must be > 0"),
+])
+def test_family_errors(tmp_path, text, key, rule):
+    path = _write(tmp_path, text)
+    with pytest.raises(VehicleFileError) as exc:
+        load_vehicle(path)
+    msg = str(exc.value)
+    assert str(path) in msg and key in msg and rule in msg, msg
+
+
+MATRIX_OK = """
+M = [[400.0, 0.0], [0.0, 40.0]]
+K = [[2e4, -2e4], [-2e4, 2e4]]
+C = [[1500.0, -1500.0], [-1500.0, 1500.0]]
+contact = [[0.0, 1.0]]
+K_int = [[2e5]]
+C_int = [[100.0]]
+axle_positions = [0.0]
+"""
+
+
+def test_matrix_file(tmp_path):
+    vehicle, label = load_vehicle(_write(tmp_path, MATRIX_OK, "qc.toml"))
+    assert label == "qc.toml"
+    # the supported stiffness of Eq. (1): K = K̄ + S_vᵀ K_int S_v
+    np.testing.assert_array_equal(vehicle.K, [[2e4, -2e4], [-2e4, 2e4 + 2e5]])
+
+
+@pytest.mark.parametrize("edit,key,rule", [
+    (("C = [[1500.0, -1500.0], [-1500.0, 1500.0]]\n", ""), "C", "missing key"),
+    (("axle_positions = [0.0]", "axle_positions = [0.0]\nwheelbase = 3.0"), "wheelbase",
+     "unknown key"),
+    (("K_int = [[2e5]]", "K_int = 2e5"), "K_int", "must be a matrix"),
+    (("K_int = [[2e5]]", "K_int = [[\"a\"]]"), "K_int", "must be a number"),
+    (("M = [[400.0, 0.0], [0.0, 40.0]]", "M = [[400.0, 0.0], [40.0]]"), "M",
+     "same length"),
+    (("axle_positions = [0.0]", "axle_positions = 0.0"), "axle_positions",
+     "array of numbers"),
+    (("axle_positions = [0.0]", "axle_positions = [0.5]"), "axle_positions", "start at 0"),
+    (("M = [[400.0, 0.0], [0.0, 40.0]]", "M = [[400.0, 0.0, 0.0], [0.0, 40.0, 0.0]]"), "M",
+     "must have shape"),
+    (("M = [[400.0, 0.0], [0.0, 40.0]]", "M = [[400.0, 0.0], [0.0, -40.0]]"), "M",
+     "positive definite"),
+])
+def test_matrix_errors(tmp_path, edit, key, rule):
+    old, new = edit
+    assert old in MATRIX_OK
+    path = _write(tmp_path, MATRIX_OK.replace(old, new))
+    with pytest.raises(VehicleFileError) as exc:
+        load_vehicle(path)
+    msg = str(exc.value)
+    assert str(path) in msg and key in msg and rule in msg, msg
+
+
+def test_file_level_errors(tmp_path):
+    with pytest.raises(VehicleFileError, match="unknown vehicle 'lorry'.*quarter-car"):
+        load_vehicle("lorry")
+    bad = _write(tmp_path, "M = [[1.0\n")
+    with pytest.raises(VehicleFileError, match=f"{bad}: not valid TOML"):
+        load_vehicle(bad)
+    assert issubclass(VehicleFileError, ValueError)
