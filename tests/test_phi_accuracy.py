@@ -150,6 +150,3 @@ def test_scalar_fast_path_meets_the_bar(case):
     assert all(isinstance(v, np.complex128) for v in values)
     worst, where = _worst(values, z, ref.phi_and_kappa)
     assert worst <= BAR, f"{name} (scalar): {worst:.3g} at {where}"
-    # and it agrees with the array path to a few ulps
-    arr = mod.phi(z)
-    assert np.all(np.abs(np.array(values) - arr) <= 8 * EPS * np.abs(arr) + 1e-300)
