@@ -44,9 +44,18 @@ def _shapes(args):
         print(f"    method     : {mod.METHOD}")
         disks = [b for b in mod.BRANCHES if b["kind"] == "series"]
         print("    branches   : " + "; ".join(
-            f"series |gamma - {b['center']:.6g}| < {b['radius']:.3g}" for b in disks)
+            f"series |gamma - {_center(b['center'])}| < {b['radius']:.3g}" for b in disks)
             + f"; {[b for b in mod.BRANCHES if b['kind'] != 'series'][0]['kind']} elsewhere")
     return 0
+
+
+def _center(c):
+    c = complex(c)
+    if c.imag == 0:
+        return f"{c.real:.6g}"
+    if c.real == 0:
+        return f"{c.imag:.6g}i"
+    return f"({c.real:.6g}{c.imag:+.6g}i)"
 
 
 def _new(args):
