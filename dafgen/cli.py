@@ -3,7 +3,8 @@
 * ``dafgen generate [--shapes DIR] [--out DIR] [--check] [--no-cache]``: shapes → DAF library;
 * ``dafgen shapes [--out DIR]``: each shape with its formula, its Φ and its branches;
 * ``dafgen new NAME "EXPR" [--description TEXT] [--shapes DIR]``: write a shape file from
-  an expression string (parsed without eval, validated before anything is written).
+  an expression string (parsed without eval, validated before anything is written);
+* ``dafgen forces | map | verify``: the vehicle runtime (:mod:`dafgen.commands`).
 
 Exit status: 0 success, 1 ``--check`` found stale files, 2 bad input.
 """
@@ -12,6 +13,8 @@ import argparse
 import importlib
 import sys
 from pathlib import Path
+
+from dafgen.commands import register as register_vehicle_commands
 
 
 def _generate(args):
@@ -125,7 +128,7 @@ def parser():
     n.add_argument("--shapes", default="shapes")
     n.add_argument("--force", action="store_true")
     n.set_defaults(func=_new)
-    from dafgen.commands import register; register(sub)  # noqa: E702, I001
+    register_vehicle_commands(sub)   # forces, map, verify (dafgen/commands.py)
     return p
 
 
