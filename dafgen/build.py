@@ -158,7 +158,8 @@ def build(source, rel_source, log=print):
         outer_meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
                       "region": '"outside every series disk"'}
     else:
-        fb = fallback.prepare(valid, quadrature, symmetric, lambda m: log(f"{source.name}: {m}"))
+        fb = fallback.prepare(valid, quadrature, symmetric, lambda m: log(f"{source.name}: {m}"),
+                              where=str(source.path))
         zero, disks = fb.zero, []
         outer_code = fb.code
         closed_text = None

@@ -90,6 +90,10 @@ class _Laguerre:
         self.size = size
 
     def __call__(self, z):
+        with np.errstate(all="ignore"):   # a failing candidate may overflow; it is rejected
+            return self._evaluate(z)
+
+    def _evaluate(self, z):
         u = np.conj(z) / (z.real**2 + z.imag**2)
         x0 = np.multiply.outer(u, self.t0)
         x1 = np.multiply.outer(u, self.t1)
@@ -131,9 +135,12 @@ def _score(value, ref, kappa):
     return float(np.max(_rel(value, ref) / (np.maximum(1, kappa) * EPS)))
 
 
-def prepare(valid, quadrature, symmetric, log):
-    """Choose the routes and node counts; return the code for ``_outer``."""
-    where = "fallback"
+def prepare(valid, quadrature, symmetric, log, where="<shape>"):
+    """Choose the routes and node counts; return the code for ``_outer``.
+
+    ``where`` names the shape file in every error.
+    """
+    where = f"{where}: fallback route"
     if len(valid.pieces) != 1:
         raise ShapeError(f"{where}: a shape with no elementary closed form must be a single "
                          "analytic piece on [0, 1] (no Piecewise/Abs/Min/Max)")

@@ -166,3 +166,18 @@ def test_add_a_shape_end_to_end(tmp_path):
         sys.path.remove(str(tmp_path))
         for key in [k for k in sys.modules if k == "mydafs" or k.startswith("mydafs.")]:
             del sys.modules[key]
+
+
+def test_fallback_that_cannot_meet_the_bar_stops_naming_the_shape(tmp_path):
+    """A truncated Gaussian has no elementary Φ and grows too fast off the real axis for the
+    end-ray rules: generation must stop with an error that names the file, not emit code."""
+    shapes = tmp_path / "shapes"
+    shapes.mkdir()
+    (shapes / "gauss.py").write_text(
+        '"""Truncated Gaussian dip."""\n\nfrom sympy import exp\n\nfrom dafgen import xi\n\n'
+        "r = exp(-(xi - 0.5)**2/(2*0.15**2)) - exp(-0.25/(2*0.15**2))\n")
+    log = []
+    assert generate(shapes, tmp_path / "pkg", log=log.append) == 2
+    errors = [m for m in log if m.startswith("error:")]
+    assert len(errors) == 1 and "gauss.py" in errors[0] and "fallback" in errors[0]
+    assert not (tmp_path / "pkg").exists()
