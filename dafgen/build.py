@@ -14,18 +14,19 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen import fallback
+from dafgen import fallback, outer, selfcheck
 from dafgen.derive import NotElementary, closed_form
 from dafgen.moments import ShapeQuadrature
-from dafgen.outer import u_form
 from dafgen.printer import horner, number, print_expr
 from dafgen.render import header, render
+from dafgen.safe_expr import ShapeError
 from dafgen.series import choose_radius, truncated
 from dafgen.symbols import xi
 from dafgen.validate import validate
 
 TEMPLATE = "shape_module.py.j2"
 R0_CANDIDATES = np.geomspace(1.0, 20.0, 17)
+BAR = 8.0
 
 
 @dataclass
@@ -54,46 +55,6 @@ def _series_code(branch, fn):
     lines = horner("t", "x", branch.coeffs)
     return {"fn": fn, "center": number(branch.center), "zero": branch.center == 0,
             "even": branch.even, "lines": lines}
-
-
-def _closed_outer_code(uf):
-    out = ["", "", "def _outer(g):",
-           "    # Closed form in u = 1/gamma: Phi = sum_c exp(c*gamma) * M_c(u) / Q(u).",
-           "    u = 1.0 / g"]
-    body = []
-    if uf.step is not None:
-        d = uf.step.denominator
-        ks = {int(round(c * d)): m for c, m in zip(uf.exponents, uf.numerators)}
-        kmax = max(ks)
-        body.append(f"e = np.exp(g * {number(1.0 / d)})" if d > 1 else "e = np.exp(g)")
-        body += horner("acc", "u", ks[kmax])
-        for k in range(kmax - 1, -1, -1):
-            body.append("acc *= e")
-            if k in ks:
-                body += horner("m", "u", ks[k])
-                body.append("acc += m")
-    else:
-        body.append("acc = np.zeros_like(u)")
-        for c, m in zip(uf.exponents, uf.numerators):
-            body += horner("m", "u", m)
-            body.append(f"acc += np.exp({number(c)} * g) * m" if c else "acc += m")
-    body += horner("q", "u", uf.denominator)
-    body.append("acc /= q")
-    body.append("return acc")
-    out += ["    " + line for line in body]
-    cmax = max(uf.exponents)
-    out += ["", "", "def _outer_large(g):",
-            "    # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.",
-            "    u = 1.0 / g"]
-    body = ["acc = np.zeros_like(u)"]
-    for c, m in zip(uf.exponents, uf.numerators):
-        body += horner("m", "u", m)
-        shift = c - cmax
-        body.append(f"acc += np.exp({number(shift)} * g) * m" if shift else "acc += m")
-    body += horner("q", "u", uf.denominator)
-    body.append(f"return np.exp({number(cmax)} * g + np.log(acc / q))")
-    out += ["    " + line for line in body]
-    return "\n".join(out)
 
 
 def _pieces_code(pieces):
@@ -129,43 +90,11 @@ def _disks(quadrature, removable, outer_error, symmetric, log):
                                    exclude=exclude)
     log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms"
         f"{' in h^2' if zero.even else ''}, estimated error {score:.2g} x max(1, kappa) eps")
-    # A disk that lies inside the disk about 0 is never reached: drop it.
-    disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
     return zero, disks
 
 
-def build(source, rel_source, log=print):
-    """Build the generated module text for one :class:`~dafgen.shape_file.ShapeSource`."""
-    start = time.perf_counter()
-    valid = validate(source.expr, str(source.path))
-    for note in valid.notes:
-        log(f"{source.name}: {note}")
-    symmetric = _symmetric(valid.expr)
-    quadrature = ShapeQuadrature(valid.pieces)
-    try:
-        cf = closed_form(valid.pieces)
-    except NotElementary as exc:
-        cf = None
-        log(f"{source.name}: no elementary closed form ({exc}); using the fallback route")
-    if cf is not None:
-        uf = u_form(cf)
-        zero, disks = _disks(quadrature, cf.removable, uf.error, symmetric,
-                             lambda m: log(f"{source.name}: {m}"))
-        outer_code = _closed_outer_code(uf)
-        closed_text = str(cf.expr)
-        method = "closed form (sympy, term by term), series about the removable points"
-        removable = [number(complex(sympy.N(z, 30))) for z in cf.removable]
-        outer_meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
-                      "region": '"outside every series disk"'}
-    else:
-        fb = fallback.prepare(valid, quadrature, symmetric, lambda m: log(f"{source.name}: {m}"),
-                              where=str(source.path))
-        zero, disks = fb.zero, []
-        outer_code = fb.code
-        closed_text = None
-        method = fb.method
-        removable = []
-        outer_meta = fb.meta
+def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, method,
+            removable, outer_meta, scalar_path):
     # Two truncations of the series about 0: fewer terms on the inner half of the disk.
     core = truncated(zero, zero.radius / 2)
     series = [_series_code(core, "_series_0_core"), _series_code(zero, "_series_0")]
@@ -195,12 +124,56 @@ def build(source, rel_source, log=print):
         outer_code=outer_code,
         r0sq=number(zero.radius**2),
         coresq=number((zero.radius / 2) ** 2),
-        scalar_path=cf is not None,
+        scalar_path=scalar_path,
         disks=disk_ctx,
         ring_lo=number(max(ring_lo, 0.0) ** 2),
         ring_hi=number(ring_hi**2),
         pieces=_pieces_code(valid.pieces),
     )
+    return code, branches
+
+
+def build(source, rel_source, log=print):
+    """Build the generated module text for one :class:`~dafgen.shape_file.ShapeSource`."""
+    start = time.perf_counter()
+    valid = validate(source.expr, str(source.path))
+    for note in valid.notes:
+        log(f"{source.name}: {note}")
+    symmetric = _symmetric(valid.expr)
+    quadrature = ShapeQuadrature(valid.pieces)
+    say = lambda m: log(f"{source.name}: {m}")  # noqa: E731
+    try:
+        cf = closed_form(valid.pieces)
+    except NotElementary as exc:
+        cf = None
+        say(f"no elementary closed form ({exc}); using the fallback route")
+    if cf is None:
+        fb = fallback.prepare(valid, quadrature, symmetric, say, where=str(source.path))
+        code, branches = _render(source, rel_source, valid, fb.zero, [], fb.code, None,
+                                 fb.method, [], fb.meta, scalar_path=False)
+        return Built(name=source.name, code=code, method=fb.method, formula=str(valid.expr),
+                     phi_text=fb.method, removable=[], branches=branches,
+                     seconds=time.perf_counter() - start, notes=valid.notes)
+    cn = outer.numeric(cf)
+    method = "closed form (sympy, term by term), series about the removable points"
+    removable = [number(complex(sympy.N(z, 30))) for z in cf.removable]
+    reference = selfcheck.ClosedReference(cf)
+    zero, disks = _disks(quadrature, cf.removable, cn.error, symmetric, say)
+
+    # A disk that lies inside the disk about 0 is never reached: drop it.
+    disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
+    meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
+            "region": '"outside every series disk"'}
+    code, branches = _render(source, rel_source, valid, zero, disks, outer.code(cn),
+                             str(cf.expr), method, removable, meta, scalar_path=True)
+    radii = [(b.center, b.radius) for b in [zero, *disks]]
+    err = selfcheck.worst(selfcheck.load(code), selfcheck.quick_points(
+        [complex(sympy.N(z)) for z in cf.removable], radii), reference)
+    say(f"self-check against the closed form at raised precision: worst error {err:.2g} x "
+        "max(1, kappa) eps")
+    if not err <= BAR:
+        raise ShapeError(f"{source.path}: generated phi misses the accuracy bar ({err:.3g} > "
+                         f"{BAR} x max(1, kappa) eps); not generating it")
     return Built(name=source.name, code=code, method=method, formula=str(valid.expr),
-                 phi_text=closed_text or method, removable=removable, branches=branches,
+                 phi_text=str(cf.expr), removable=removable, branches=branches,
                  seconds=time.perf_counter() - start, notes=valid.notes)

@@ -227,10 +227,9 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = 19.739208802178716 * u
     m *= u
-    acc += m
+    acc = m
     m = -19.739208802178716 * u
     m *= u
     acc += np.exp(-1.0 * g) * m

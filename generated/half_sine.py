@@ -187,9 +187,8 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = 3.141592653589793 * u
-    acc += m
+    acc = m
     m = 3.141592653589793 * u
     acc += np.exp(-1.0 * g) * m
     q = 9.869604401089358 * u

@@ -122,11 +122,10 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = -8.0 * u
     m += 4.0
     m *= u
-    acc += m
+    acc = m
     m = 8.0 * u
     m += 4.0
     m *= u

@@ -138,14 +138,13 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = 384.0 * u
     m += -192.0
     m *= u
     m += 32.0
     m *= u
     m *= u
-    acc += m
+    acc = m
     m = -384.0 * u
     m += -192.0
     m *= u

@@ -339,12 +339,11 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = 2337.8181848160584 * u
     m *= u
     m *= u
     m *= u
-    acc += m
+    acc = m
     m = -2337.8181848160584 * u
     m *= u
     m *= u

@@ -124,9 +124,8 @@ def _outer(g):
 def _outer_large(g):
     # Re(gamma) > 700: factor out exp(c_max*gamma) and work with logarithms.
     u = 1.0 / g
-    acc = np.zeros_like(u)
     m = 2.0 * u
-    acc += m
+    acc = m
     m = -4.0 * u
     acc += np.exp(-0.5 * g) * m
     m = 2.0 * u

@@ -1,0 +1,87 @@
+"""Measure a rendered module's ``phi`` before it is written.
+
+The rendered code is executed in a fresh namespace and compared, on a quick stress set,
+with the exact closed form evaluated by mpmath at a precision raised to absorb the
+cancellation (60 digits, plus the digits lost near 0, near a removable point, and for
+large |γ|). It is an internal gate, not the test suite's independent reference: it
+decides between candidate layouts and refuses code that misses the bar.
+"""
+
+import math
+import types
+
+import mpmath
+import numpy as np
+import sympy
+
+from dafgen.symbols import gamma
+
+EPS = 2.220446049250313e-16
+
+
+def load(code, name="_candidate"):
+    """The rendered module text as a module object."""
+    module = types.ModuleType(name)
+    exec(compile(code, f"<generated {name}>", "exec"), module.__dict__)  # our own output
+    return module
+
+
+class ClosedReference:
+    """Φ and κ from the exact closed form at raised precision."""
+
+    def __init__(self, cf):
+        expr = cf.expr
+        self.f = sympy.lambdify(gamma, expr, "mpmath")
+        self.df = sympy.lambdify(gamma, sympy.diff(expr, gamma), "mpmath")
+        self.poles = [complex(sympy.N(p)) for p in cf.removable]
+        self.order = int(cf.denominator.degree())
+
+    def __call__(self, z):
+        z = complex(z)
+        if z == 0:
+            return 0j, 1.0
+        extra = self.order * max(0.0, -math.log10(abs(z))) + max(0.0, math.log10(abs(z)))
+        extra += sum(2 * max(0.0, -math.log10(abs(z - p))) for p in self.poles if z != p)
+        with mpmath.workdps(int(60 + extra)):
+            g = mpmath.mpc(z.real, z.imag)
+            v = self.f(g)
+            return complex(v), float(abs(g * self.df(g) / v))
+
+
+def worst(module, points, reference):
+    """Worst err / (max(1, κ) ε) of ``module.phi`` over ``points``."""
+    values = module.phi(np.asarray(points))
+    out = 0.0
+    for z, got in zip(points, values):
+        ref, kappa = reference(z)
+        if ref == 0:
+            err = 0.0 if got == 0 else math.inf
+        else:
+            err = abs(got - ref) / abs(ref) / (max(1.0, kappa) * EPS)
+        out = max(out, err if err == err else math.inf)
+    return out
+
+
+def quick_points(removable, radii, seed=1):
+    """A small stress set: near 0, around each disk edge, near each removable point,
+    the imaginary axis and log-uniform |γ| over the closed left half-plane."""
+    rng = np.random.default_rng(seed)
+    a = 10 ** rng.uniform(-10, 4, 60)
+    pts = [a * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 60)),
+           1j * 10 ** rng.uniform(-10, 8, 20),
+           rng.uniform(0, 3, 10) + 1j * rng.uniform(-30, 30, 10)]
+    for p in [0j, *removable]:
+        d = 10 ** rng.uniform(-12, -1, 8)
+        pts.append(p + d * np.exp(1j * rng.uniform(0, 2 * np.pi, 8)))
+    for c, r in radii:
+        f = 1 + rng.choice([-1, 1], 12) * 10 ** rng.uniform(-9, -2, 12)
+        pts.append(c + r * f * np.exp(1j * rng.uniform(0, 2 * np.pi, 12)))
+    z = np.concatenate(pts)
+    return z[z.real <= 3.0]
+
+
+def near_zero_points():
+    radii = np.geomspace(1e-9, 3.0, 12)
+    theta = np.concatenate([np.linspace(np.pi / 2, 1.5 * np.pi, 9), [0.0, 0.3, -0.3]])
+    z = (radii[:, None] * np.exp(1j * theta)[None, :]).ravel()
+    return z[z.real <= 3.0]
