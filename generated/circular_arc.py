@@ -323,19 +323,19 @@ def phi(gamma):
         core = a2 < 1.0
         idx = np.flatnonzero(core)
         if idx.size:
-            out[idx] = _series_0_core(flat[idx])
+            np.put(out, idx, _series_0_core(np.take(flat, idx)))
         idx = np.flatnonzero(inner & ~core)
         if idx.size:
-            out[idx] = _series_0(flat[idx])
+            np.put(out, idx, _series_0(np.take(flat, idx)))
         rest = np.flatnonzero(~inner)
         if rest.size:
-            z = flat[rest]
+            z = np.take(flat, rest)
             big = z.real > 700.0
             if big.any():
-                out[rest[big]] = _outer_large(z[big])
-                out[rest[~big]] = _outer(z[~big])
+                np.put(out, rest[big], _outer_large(z[big]))
+                np.put(out, rest[~big], _outer(z[~big]))
             else:
-                out[rest] = _outer(z)
+                np.put(out, rest, _outer(z))
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 

@@ -281,38 +281,38 @@ def phi(gamma):
         core = a2 < 15.37645610180688
         idx = np.flatnonzero(core)
         if idx.size:
-            out[idx] = _series_0_core(flat[idx])
+            np.put(out, idx, _series_0_core(np.take(flat, idx)))
         idx = np.flatnonzero(inner & ~core)
         if idx.size:
-            out[idx] = _series_0(flat[idx])
+            np.put(out, idx, _series_0(np.take(flat, idx)))
         rest = np.flatnonzero(~inner)
         if rest.size:
-            a2r = a2[rest]
+            a2r = np.take(a2, rest)
             cand = np.flatnonzero((a2r > 16.1225125949771) & (a2r < 73.12106739092873))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
-                z = flat[rest[cand]]
+                z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-6.283185307179586j)
                 hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
                 if hit.any():
-                    out[rest[cand[hit]]] = _series_1(z[hit])
+                    np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (6.283185307179586j)
                 hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
                 if hit.any():
-                    out[rest[cand[hit]]] = _series_2(z[hit])
+                    np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit
                 keep[cand[~free]] = False
                 rest = rest[keep]
         if rest.size:
-            z = flat[rest]
+            z = np.take(flat, rest)
             big = z.real > 700.0
             if big.any():
-                out[rest[big]] = _outer_large(z[big])
-                out[rest[~big]] = _outer(z[~big])
+                np.put(out, rest[big], _outer_large(z[big]))
+                np.put(out, rest[~big], _outer(z[~big]))
             else:
-                out[rest] = _outer(z)
+                np.put(out, rest, _outer(z))
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 
