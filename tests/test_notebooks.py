@@ -9,10 +9,9 @@ machine lacks it, ``python -m ipykernel install --user --name python3`` provides
 import os
 from pathlib import Path
 
+import nbclient  # required test dependencies (pip install '.[test]'): no silent skip
+import nbformat
 import pytest
-
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 PAPER_FIGURES = {  # notebook → PNGs it must write
