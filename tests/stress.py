@@ -16,6 +16,7 @@ def stress_points(removable=(), radii=(), seed=0, n=1200):
     pts += [1j * y, -1j * y]
     y = 10 ** rng.uniform(-3, 4, 300)
     pts.append(rng.uniform(0, 3, 300) + 1j * y * rng.choice([-1, 1], 300))
+    pts.append(np.array([0j, *removable], dtype=complex))          # at each removable point
     for p in [0j, *removable]:
         d = 10 ** rng.uniform(-14, -2, 50)
         pts.append(p + d * np.exp(1j * rng.uniform(0, 2 * np.pi, 50)))
