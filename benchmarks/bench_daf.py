@@ -56,6 +56,25 @@ def worst_error(values, points, ref):
     return worst
 
 
+class BesselArc:
+    """Φ = π e^{γ/2} I₁(γ/2) for r̃ = 2√(ξ(1−ξ)), and κ, at raised precision."""
+
+    def phi_and_kappa(self, z):
+        import mpmath
+
+        z = complex(z)
+        if z == 0:
+            return 0j, 1.0
+        with mpmath.workdps(40 + int(abs(math.log10(abs(z))))):
+            g = mpmath.mpc(z.real, z.imag)
+
+            def f(q):
+                return mpmath.pi * mpmath.exp(q / 2) * mpmath.besseli(1, q / 2)
+
+            v = f(g)
+            return complex(v), float(abs(g * mpmath.diff(f, g) / v))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=1_000_000)
@@ -88,8 +107,15 @@ def main():
         except Exception:
             cf = None
         if cf is None:
-            ours_err = naive_err = float("nan")
-            naive_ratio = float("nan")
+            # No closed form: the arc has an exact Bessel form (never used by dafgen).
+            naive_err = naive_ratio = float("nan")
+            ours_err = float("nan")
+            if src.name == "circular_arc":
+                radii = [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES
+                         if b["kind"] == "series"]
+                z = stress_points((), radii, seed=7, n=n_stress)
+                z = z[np.abs(z) < 1e12]
+                ours_err = worst_error(mod.phi(z), z, BesselArc())
         else:
             removable = [complex(sympy.N(p)) for p in cf.removable]
             ref = Reference(cf.expr, removable, valid.pieces)
@@ -105,8 +131,8 @@ def main():
             naive_ratio = t_ours / t_naive
         print(f"{src.name:13s} {built.seconds:8.2f} {ours_err:9.3g} {naive_err:10.3g} "
               f"{t_ours * 1e9 / args.points:7.1f} {t_ours / t_exp:8.2f} {naive_ratio:8.2f}")
-    print("\n(nan: no closed form, so no naive lambdify; the arc's accuracy is tested against "
-          "the Bessel form in tests/test_phi_accuracy.py)")
+    print("\n(circular_arc: no closed form, so no naive lambdify; its accuracy is measured "
+          "against the exact Bessel form)")
 
 
 if __name__ == "__main__":
