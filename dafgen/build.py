@@ -80,7 +80,7 @@ def _disks(quadrature, removable, outer_error, symmetric, log):
     disks = []
     for c in nonzero:
         others = [abs(c - o) for o in nonzero if o != c] + [abs(c)]
-        cand = np.geomspace(0.25, 0.45 * min(others), 12)
+        cand = np.geomspace(0.25, min(0.95 * min(others), 12.0), 16)   # overlap is harmless
         branch, score, _ = choose_radius(quadrature, c, cand, outer_error, symmetric)
         disks.append(branch)
         log(f"series about {number(c)}: radius {branch.radius:.3g}, "

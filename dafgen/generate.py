@@ -97,7 +97,14 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print):
             log(f"[{i}/{len(paths)}] {source.name}: unchanged (cached)")
         else:
             t0 = time.perf_counter()
-            built = build(source, rel, log=lambda m: log(f"    {m}"))
+            try:
+                built = build(source, rel, log=lambda m: log(f"    {m}"))
+            except ShapeError:
+                raise
+            except Exception as exc:   # never a traceback, never half-written output
+                raise ShapeError(f"{rel}: could not derive this shape "
+                                 f"({type(exc).__name__}: {str(exc).splitlines()[0][:200]})"
+                                 ) from exc
             code = built.code
             cache.put(source, rel, {"code": code})
             log(f"[{i}/{len(paths)}] {source.name}: derived in "

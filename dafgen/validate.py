@@ -92,7 +92,8 @@ def _range(pieces):
     lo = values[min(range(len(values)), key=lambda i: numeric[i])]
     if exact:
         return sympy.nsimplify(sympy.simplify(hi - lo)), True
-    return sympy.Float(sympy.N(hi - lo, _DPS), _DPS), False
+    # A 30-digit rational keeps every later step in exact arithmetic.
+    return sympy.Rational(str(sympy.N(hi - lo, _DPS))), False
 
 
 def validate(expr, where):

@@ -35,15 +35,15 @@ BRANCHES = (
     {
         "kind": "series",
         "center": -6.283185307179586j,
-        "radius": 2.2679004362174897,
-        "terms": 19,
+        "radius": 2.5612180254172348,
+        "terms": 20,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 6.283185307179586j,
-        "radius": 2.2679004362174897,
-        "terms": 19,
+        "radius": 2.5612180254172348,
+        "terms": 20,
         "variable": "h",
     },
     {
@@ -125,7 +125,9 @@ def _series_1(g):
     # Series about gamma = -6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-6.283185307179586j)
     x = h
-    t = (3.216122652042819e-25+3.9386143114895354e-41j) * x
+    t = (-3.876123557504133e-43+3.1650950790079566e-27j) * x
+    t += (3.216122652042819e-25+3.9386143114895354e-41j)
+    t *= x
     t += (-7.73015952075796e-40+6.312154268594013e-24j)
     t *= x
     t += (5.25418665288092e-22+6.434522866573365e-38j)
@@ -168,7 +170,9 @@ def _series_2(g):
     # Series about gamma = 6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (6.283185307179586j)
     x = h
-    t = (3.216122652042819e-25-3.9386143114895354e-41j) * x
+    t = (-3.876123557504133e-43-3.1650950790079566e-27j) * x
+    t += (3.216122652042819e-25-3.9386143114895354e-41j)
+    t *= x
     t += (-7.73015952075796e-40-6.312154268594013e-24j)
     t *= x
     t += (5.25418665288092e-22-6.434522866573365e-38j)
@@ -249,10 +253,10 @@ def _phi_scalar(g):
     if a2 < 61.50582440722752:
         return _series_0(g)
     d = g - (-6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 5.1433723885954805:
+    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_1(g)
     d = g - (6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 5.1433723885954805:
+    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_2(g)
     return _outer(g)
 
@@ -288,18 +292,18 @@ def phi(gamma):
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)
-            cand = np.flatnonzero((a2r > 16.1225125949771) & (a2r < 73.12106739092873))
+            cand = np.flatnonzero((a2r > 13.853040446509427) & (a2r < 78.22347030964976))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
                 z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
+                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 5.1433723885954805)
+                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit

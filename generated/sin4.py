@@ -33,36 +33,36 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 7.842564912528778,
-        "terms": 15,
+        "radius": 6.503449126242364,
+        "terms": 14,
         "variable": "h**2",
     },
     {
         "kind": "series",
         "center": -6.283185307179586j,
-        "radius": 2.827433388230814,
+        "radius": 2.5612180254172348,
         "terms": 19,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 6.283185307179586j,
-        "radius": 2.827433388230814,
+        "radius": 2.5612180254172348,
         "terms": 19,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": -12.566370614359172j,
-        "radius": 2.827433388230814,
-        "terms": 20,
+        "radius": 3.1645413924377714,
+        "terms": 21,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 12.566370614359172j,
-        "radius": 2.827433388230814,
-        "terms": 20,
+        "radius": 3.1645413924377714,
+        "terms": 21,
         "variable": "h",
     },
     {
@@ -78,9 +78,7 @@ def _series_0_core(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 8.38288862027791e-30 * x
-    t += 1.98868788962492e-26
-    t *= x
+    t = 1.98868788962492e-26 * x
     t += 3.96604349570808e-23
     t *= x
     t += 6.535955488331439e-20
@@ -105,9 +103,7 @@ def _series_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 6.016450332778668e-44 * x
-    t += 2.528272501540916e-40
-    t *= x
+    t = 2.528272501540916e-40 * x
     t += 9.347093062233813e-37
     t *= x
     t += 3.0131686911934377e-33
@@ -226,7 +222,9 @@ def _series_3(g):
     # Series about gamma = -12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-12.566370614359172j)
     x = h
-    t = (-8.544338656882939e-44+3.488490993007878e-28j) * x
+    t = (2.911007377992477e-30+7.129911735505633e-46j) * x
+    t += (-8.544338656882939e-44+3.488490993007878e-28j)
+    t *= x
     t += (5.260871373851139e-27+1.2885418577425471e-42j)
     t *= x
     t += (-1.88965001929256e-40+7.715081689709261e-25j)
@@ -271,7 +269,9 @@ def _series_4(g):
     # Series about gamma = 12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (12.566370614359172j)
     x = h
-    t = (-8.544338656882939e-44-3.488490993007878e-28j) * x
+    t = (2.911007377992477e-30-7.129911735505633e-46j) * x
+    t += (-8.544338656882939e-44-3.488490993007878e-28j)
+    t *= x
     t += (5.260871373851139e-27-1.2885418577425471e-42j)
     t *= x
     t += (-1.88965001929256e-40-7.715081689709261e-25j)
@@ -363,21 +363,21 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 15.37645610180688:
+    if a2 < 10.573712634405641:
         return _series_0_core(g)
-    if a2 < 61.50582440722752:
+    if a2 < 42.294850537622565:
         return _series_0(g)
     d = g - (-6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_1(g)
     d = g - (6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_2(g)
     d = g - (-12.566370614359172j)
-    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+    if d.real * d.real + d.imag * d.imag < 10.01432222445199:
         return _series_3(g)
     d = g - (12.566370614359172j)
-    if d.real * d.real + d.imag * d.imag < 7.994379564882379:
+    if d.real * d.real + d.imag * d.imag < 10.01432222445199:
         return _series_4(g)
     return _outer(g)
 
@@ -402,8 +402,8 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 61.50582440722752
-        core = a2 < 15.37645610180688
+        inner = a2 < 42.294850537622565
+        core = a2 < 10.573712634405641
         idx = np.flatnonzero(core)
         if idx.size:
             np.put(out, idx, _series_0_core(np.take(flat, idx)))
@@ -413,28 +413,28 @@ def phi(gamma):
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)
-            cand = np.flatnonzero((a2r > 11.942221325318123) & (a2r < 236.96920167015548))
+            cand = np.flatnonzero((a2r > 13.853040446509427) & (a2r < 247.46159256558823))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
                 z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit
                 d = z - (-12.566370614359172j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                hit = free & (d.real * d.real + d.imag * d.imag < 10.01432222445199)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_3(z[hit]))
                     free &= ~hit
                 d = z - (12.566370614359172j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 7.994379564882379)
+                hit = free & (d.real * d.real + d.imag * d.imag < 10.01432222445199)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_4(z[hit]))
                     free &= ~hit

@@ -52,7 +52,8 @@ def test_printer_refuses_unevaluated_integral():
         DafPrinter().doprint(sympy.Integral(sympy.exp(-xi**2), (xi, 0, 1)))
 
 
-SHAPE = '"""{doc}"""\n\nfrom dafgen import xi\nfrom sympy import exp, pi, sin\n\nr = {expr}\n'
+SHAPE = ('"""{doc}"""\n\nfrom sympy import Piecewise, exp, pi, sin, sqrt\n\n'
+         "from dafgen import xi\n\nr = {expr}\n")
 
 
 def _shapes(tmp_path, **exprs):
@@ -116,10 +117,9 @@ def _quad_phi(expr, g, dps=40):
     with mpmath.workdps(dps):
         g = mpmath.mpc(complex(g).real, complex(g).imag)
         n = max(1, int(abs(g) / 3))
-        val = g * mpmath.quad(lambda t: mpmath.exp(g * (1 - t)) * f(t), mpmath.linspace(0, 1,
-                                                                                      n + 1))
-        dval = mpmath.quad(lambda t: (1 + g * (1 - t)) * mpmath.exp(g * (1 - t)) * f(t),
-                           mpmath.linspace(0, 1, n + 1))
+        pts = sorted(set(mpmath.linspace(0, 1, n + 1)) | {mpmath.sqrt(2) / 2})
+        val = g * mpmath.quad(lambda t: mpmath.exp(g * (1 - t)) * f(t), pts)
+        dval = mpmath.quad(lambda t: (1 + g * (1 - t)) * mpmath.exp(g * (1 - t)) * f(t), pts)
         return complex(val), float(abs(g * dval / val))
 
 
@@ -127,7 +127,10 @@ def test_add_a_shape_end_to_end(tmp_path):
     """Write shape files, generate a package, import it, check accuracy independently."""
     shapes = _shapes(tmp_path,
                      lopsided="xi*(1 - xi)*(1 + xi)",          # asymmetric, range != 1
-                     skewed_sine="exp(xi)*sin(pi*xi)")           # poles at 1 ± i*pi
+                     skewed_sine="exp(xi)*sin(pi*xi)",           # poles at 1 ± i*pi
+                     hyperbolic="(exp(3*xi) + exp(-3*xi))*xi*(1 - xi)",   # poles at ±3, real
+                     kinked="Piecewise((xi/(sqrt(2)/2), xi < sqrt(2)/2), "
+                            "((1 - xi)/(1 - sqrt(2)/2), True))")   # irrational breakpoint
     out = tmp_path / "mydafs"
     log = []
     assert generate(shapes, out, log=log.append) == 0
@@ -136,17 +139,21 @@ def test_add_a_shape_end_to_end(tmp_path):
     try:
         importlib.invalidate_caches()
         pkg = importlib.import_module("mydafs")
-        assert set(pkg.SHAPES) == {"lopsided", "skewed_sine"}
+        assert set(pkg.SHAPES) == {"lopsided", "skewed_sine", "hyperbolic", "kinked"}
         from dafgen import daf
 
         skewed = daf("skewed_sine", package="mydafs")
         points = {complex(p) for p in skewed.REMOVABLE_POINTS}
         assert min(abs(p - (1 + np.pi * 1j)) for p in points) < 1e-12
         assert min(abs(p - (1 - np.pi * 1j)) for p in points) < 1e-12
-        lop = daf("lopsided", package="mydafs")
+        assert min(abs(complex(p) - 3) for p in daf("hyperbolic", "mydafs").REMOVABLE_POINTS) \
+            < 1e-12
+        half = sympy.sqrt(2) / 2
         exprs = {
             "lopsided": xi * (1 - xi) * (1 + xi) * 3 * sympy.sqrt(3) / 2,   # max at 1/sqrt(3)
-            "skewed_sine": None,
+            "skewed_sine": None,   # normalized numerically: use the module's own expression
+            "hyperbolic": None,
+            "kinked": sympy.Piecewise((xi / half, xi < half), ((1 - xi) / (1 - half), True)),
         }
         rng = np.random.default_rng(0)
         z = np.concatenate([
@@ -154,7 +161,8 @@ def test_add_a_shape_end_to_end(tmp_path):
             1j * 10 ** rng.uniform(-3, 2, 10),
             1 + np.pi * 1j + 10 ** rng.uniform(-12, -2, 10) * np.exp(1j * rng.uniform(0, 6, 10)),
         ])
-        for name, mod in (("lopsided", lop), ("skewed_sine", skewed)):
+        for name in exprs:
+            mod = daf(name, package="mydafs")
             expr = exprs[name] or sympy.sympify(mod.EXPRESSION, locals={"xi": xi})
             assert mod.phi(0) == 0
             got = mod.phi(z)
@@ -180,4 +188,19 @@ def test_fallback_that_cannot_meet_the_bar_stops_naming_the_shape(tmp_path):
     assert generate(shapes, tmp_path / "pkg", log=log.append) == 2
     errors = [m for m in log if m.startswith("error:")]
     assert len(errors) == 1 and "gauss.py" in errors[0] and "fallback" in errors[0]
+    assert not (tmp_path / "pkg").exists()
+
+
+def test_unexpected_derivation_failure_is_a_clean_error(tmp_path, monkeypatch):
+    import dafgen.build
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("simulated sympy failure\nwith details")
+
+    monkeypatch.setattr(dafgen.build, "build", broken)
+    shapes = _shapes(tmp_path, fine="4*xi*(1 - xi)")
+    log = []
+    assert generate(shapes, tmp_path / "pkg", use_cache=False, log=log.append) == 2
+    errors = [m for m in log if m.startswith("error:")]
+    assert len(errors) == 1 and "fine.py" in errors[0] and "RuntimeError" in errors[0]
     assert not (tmp_path / "pkg").exists()
