@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dafgen.vehicle import _finite_array, _positive
+from dafgen.checks import finite_array, positive
 
 __all__ = ["PotholeResponse", "harmonic_peak", "resolve_shape"]
 
@@ -107,9 +107,9 @@ class PotholeResponse:
 
     def __init__(self, vehicle, shape, depth, width, speed):
         self.shape = resolve_shape(shape)
-        self.depth = _finite_array("depth", depth)
-        self.width = _positive("width", width)
-        self.speed = _positive("speed", speed)
+        self.depth = finite_array("depth", depth)
+        self.width = positive("width", width)
+        self.speed = positive("speed", speed)
         self.eigenvalues = vehicle.eigenvalues
         self.axle_positions = vehicle.axle_positions
         lam = self.eigenvalues
@@ -163,7 +163,7 @@ class PotholeResponse:
         Shape: batch + t.shape + (m,). (During the passage, t < 0, the harmonic form does not
         hold, paper footnote 1, so negative times are rejected.)
         """
-        t = _finite_array("t", t)
+        t = finite_array("t", t)
         if np.any(t < 0):
             raise ValueError("contact_force(t) is valid only after the pothole: t is measured "
                              "from T_p and must be ≥ 0")

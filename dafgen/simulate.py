@@ -17,8 +17,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from dafgen.checks import finite_array, positive
 from dafgen.response import resolve_shape
-from dafgen.vehicle import _finite_array, _positive
 
 __all__ = ["simulate", "Simulation"]
 
@@ -69,10 +69,10 @@ def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_
         raise ValueError("simulate needs the vehicle's matrices; a Vehicle.from_modal vehicle "
                          "has only modal data")
     mod = resolve_shape(shape, need=("shape", "slope"))
-    depth = float(_finite_array("depth", depth))
-    b = float(_positive("width", width))
-    v = float(_positive("speed", speed))
-    t_after = float(_finite_array("t_after", t_after))
+    depth = float(finite_array("depth", depth))
+    b = float(positive("width", width))
+    v = float(positive("speed", speed))
+    t_after = float(finite_array("t_after", t_after))
     if t_after < 0:
         raise ValueError("t_after must be ≥ 0 s")
     M, S, Ki, Ci = mats["M"], mats["contact"], mats["K_int"], mats["C_int"]
@@ -117,7 +117,7 @@ def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_
 
     if t_eval is None:
         t_eval = np.linspace(0.0, t_after, n_points)
-    t_eval = _finite_array("t_eval", t_eval)
+    t_eval = finite_array("t_eval", t_eval)
     if np.any(t_eval < 0) or np.any(np.diff(t_eval) < 0):
         raise ValueError("t_eval must be increasing times ≥ 0 s measured from T_p")
     t_end = max(float(t_eval[-1]) if t_eval.size else 0.0, 0.0)

@@ -27,76 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
+from dafgen.checks import check_axle_positions, check_shape, finite_array, positive
+from dafgen.modal import group_equal, mode_order
+
 __all__ = ["Vehicle"]
 
 _TWO_PI = 2.0 * np.pi
-
-
-def _finite_array(name, value, ndim=None, dtype=float):
-    """``value`` as a finite numpy array (ValueError naming ``name`` otherwise)."""
-    try:
-        arr = np.array(value, dtype=dtype)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric ({dtype.__name__}); got {value!r}") from exc
-    if ndim is not None and arr.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-dimensional; got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf; every entry must be a finite number")
-    return arr
-
-
-def _check_shape(name, arr, shape, why):
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape} ({why}); got {arr.shape}")
-
-
-def _check_axle_positions(axle_positions, m):
-    l_pos = _finite_array("axle_positions", np.atleast_1d(axle_positions), ndim=1)
-    if l_pos.shape != (m,):
-        raise ValueError(
-            f"axle_positions must have one entry per contact point (m = {m}); "
-            f"got {l_pos.size}"
-        )
-    if l_pos[0] != 0.0:
-        raise ValueError(
-            f"axle_positions must start at 0 (l_1 = 0 is the first contact point, the "
-            f"reference of Eq. 1); got l_1 = {l_pos[0]!r} m"
-        )
-    if np.any(np.diff(l_pos) < 0):
-        raise ValueError(
-            "axle_positions must be increasing (l_i is the distance from the first contact "
-            f"point, which meets the pothole first); got {l_pos.tolist()} m"
-        )
-    return l_pos
-
-
-def _mode_order(lam):
-    """Indices sorting eigenvalues by (|Im λ|, |λ|)."""
-    return np.lexsort((np.abs(lam), np.abs(lam.imag)))
-
-
-def _group_equal(lam, rtol):
-    """Group indices of ``lam`` (already ordered) whose values agree within ``rtol``·|λ|.
-
-    Union–find over all pairs, so the grouping does not depend on the order.
-    """
-    n = lam.size
-    parent = list(range(n))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i in range(n):
-        for j in range(i + 1, n):
-            if abs(lam[i] - lam[j]) <= rtol * max(abs(lam[i]), abs(lam[j])):
-                parent[find(j)] = find(i)
-    groups = {}
-    for i in range(n):
-        groups.setdefault(find(i), []).append(i)
-    return sorted(groups.values(), key=lambda g: g[0])
 
 
 class Vehicle:
@@ -128,21 +64,21 @@ class Vehicle:
 
     def __init__(self, M, K, C, contact, K_int, C_int, axle_positions, *,
                  repeat_rtol=1e-8, max_condition=1e5):
-        M = _finite_array("M", M, ndim=2)
+        M = finite_array("M", M, ndim=2)
         n = M.shape[0]
-        _check_shape("M", M, (n, n), "the mass matrix is square")
-        K = _finite_array("K", K, ndim=2)
-        C = _finite_array("C", C, ndim=2)
-        _check_shape("K", K, (n, n), "same size as M")
-        _check_shape("C", C, (n, n), "same size as M")
-        S = _finite_array("contact", np.atleast_2d(contact), ndim=2)
+        check_shape("M", M, (n, n), "the mass matrix is square")
+        K = finite_array("K", K, ndim=2)
+        C = finite_array("C", C, ndim=2)
+        check_shape("K", K, (n, n), "same size as M")
+        check_shape("C", C, (n, n), "same size as M")
+        S = finite_array("contact", np.atleast_2d(contact), ndim=2)
         m = S.shape[0]
-        _check_shape("contact", S, (m, n), "S_v is m × n, n = number of DOF of M")
-        K_int = _finite_array("K_int", np.atleast_2d(K_int), ndim=2)
-        C_int = _finite_array("C_int", np.atleast_2d(C_int), ndim=2)
-        _check_shape("K_int", K_int, (m, m), "m × m, m = rows of contact")
-        _check_shape("C_int", C_int, (m, m), "m × m, m = rows of contact")
-        l_pos = _check_axle_positions(axle_positions, m)
+        check_shape("contact", S, (m, n), "S_v is m × n, n = number of DOF of M")
+        K_int = finite_array("K_int", np.atleast_2d(K_int), ndim=2)
+        C_int = finite_array("C_int", np.atleast_2d(C_int), ndim=2)
+        check_shape("K_int", K_int, (m, m), "m × m, m = rows of contact")
+        check_shape("C_int", C_int, (m, m), "m × m, m = rows of contact")
+        l_pos = check_axle_positions(axle_positions, m)
         scale = np.max(np.abs(M))
         if scale == 0 or np.max(np.abs(M - M.T)) > 1e-12 * scale:
             raise ValueError("M must be symmetric positive definite (kinetic energy ½żᵀMż); "
@@ -182,9 +118,9 @@ class Vehicle:
         if 2 * np.count_nonzero(lam.imag > 0) + np.count_nonzero(lam.imag == 0) != 2 * n:
             raise ValueError("eigenvalues of the state matrix are not in conjugate pairs; "
                              "the matrices must be real")
-        order = _mode_order(lam)
+        order = mode_order(lam)
         lam = lam[order]
-        groups = _group_equal(lam, self._repeat_rtol)
+        groups = group_equal(lam, self._repeat_rtol)
         # inverse of the full right-eigenvector matrix gives biorthogonal left vectors.
         condV = np.linalg.cond(V)
         Winv = np.linalg.inv(V) if np.isfinite(condV) and condV < 1e14 else None
@@ -293,28 +229,28 @@ class Vehicle:
         G_j = (K_int + λ_j C_int) φ^c_j (Eq. 27). Such a vehicle has no matrices, so
         :func:`dafgen.simulate.simulate` cannot run on it.
         """
-        lam = _finite_array("eigenvalues", np.atleast_1d(eigenvalues), ndim=1, dtype=complex)
+        lam = finite_array("eigenvalues", np.atleast_1d(eigenvalues), ndim=1, dtype=complex)
         p = lam.size
-        Q = _finite_array("modal_scale", np.atleast_1d(modal_scale), ndim=1, dtype=complex)
-        phic = _finite_array("contact_shapes", contact_shapes, dtype=complex)
+        Q = finite_array("modal_scale", np.atleast_1d(modal_scale), ndim=1, dtype=complex)
+        phic = finite_array("contact_shapes", contact_shapes, dtype=complex)
         if phic.ndim == 1:
             phic = phic[None, :]
         m = phic.shape[0]
-        _check_shape("contact_shapes", phic, (m, p), "m contacts × p modes")
-        _check_shape("modal_scale", Q, (p,), "one per mode")
-        K_int = _finite_array("K_int", np.atleast_2d(K_int), ndim=2)
-        C_int = _finite_array("C_int", np.atleast_2d(C_int), ndim=2)
-        _check_shape("K_int", K_int, (m, m), "m × m")
-        _check_shape("C_int", C_int, (m, m), "m × m")
-        l_pos = _check_axle_positions(axle_positions, m)
+        check_shape("contact_shapes", phic, (m, p), "m contacts × p modes")
+        check_shape("modal_scale", Q, (p,), "one per mode")
+        K_int = finite_array("K_int", np.atleast_2d(K_int), ndim=2)
+        C_int = finite_array("C_int", np.atleast_2d(C_int), ndim=2)
+        check_shape("K_int", K_int, (m, m), "m × m")
+        check_shape("C_int", C_int, (m, m), "m × m")
+        l_pos = check_axle_positions(axle_positions, m)
         if np.any(lam.real >= 0):
             raise ValueError("every eigenvalue must have Re λ < 0 (a decaying mode); got "
                              f"{lam[lam.real >= 0].tolist()}")
         if np.any(lam.imag < 0):
             raise ValueError("give each complex pair by its member with Im λ > 0")
-        order = _mode_order(lam)
+        order = mode_order(lam)
         lam, phic, Q = lam[order], phic[:, order], Q[order]
-        groups = _group_equal(lam, repeat_rtol)
+        groups = group_equal(lam, repeat_rtol)
         perm = np.concatenate(groups)
         lam, phic, Q = lam[perm], phic[:, perm], Q[perm]
         lam_vec = lam.copy()
@@ -463,14 +399,14 @@ class Vehicle:
 
     def D(self, speed):
         """D_k(v) of Eq. (25) per eigenvector, shape speed.shape + (n_vectors,). speed [m/s]."""
-        v = _positive("speed", speed)
+        v = positive("speed", speed)
         lag = (self._l[-1] - self._l) / v[..., None, None]  # (..., 1, m)
         E = np.exp(self._lam_vec[:, None] * lag)  # (..., n_vec, m)
         return np.sum(self._Dvec * E, axis=-1)
 
     def GD(self, speed):
         """Σ_group G_ik D_k(v) per mode, shape speed.shape + (m, n_modes) [N/m]."""
-        v = _positive("speed", speed)
+        v = positive("speed", speed)
         lag = (self._l[-1] - self._l) / v[..., None, None]
         E = np.exp(self._lam[:, None] * lag)  # (..., n_modes, m)
         return np.einsum("goi,...gi->...og", self._H, E)
@@ -589,14 +525,6 @@ class Vehicle:
                 + (f", ×{self._multiplicity[j]}" if self._multiplicity[j] > 1 else "")
             )
         return "\n".join(rows)
-
-
-def _positive(name, value):
-    arr = _finite_array(name, value)
-    if np.any(arr <= 0):
-        raise ValueError(f"{name} must be > 0 (got min {arr.min()!r}); a pothole is passed "
-                         "forward at a positive speed over a positive width")
-    return arr
 
 
 def _cplx(a):
