@@ -1,5 +1,6 @@
 """Generation: freshness, atomicity, cache, the add-a-shape flow, headers, lint (issue 2)."""
 
+import ast
 import importlib
 import re
 import shutil
@@ -204,3 +205,16 @@ def test_unexpected_derivation_failure_is_a_clean_error(tmp_path, monkeypatch):
     errors = [m for m in log if m.startswith("error:")]
     assert len(errors) == 1 and "fine.py" in errors[0] and "RuntimeError" in errors[0]
     assert not (tmp_path / "pkg").exists()
+
+
+def test_cache_version_covers_every_generator_module():
+    """The cache key hashes GENERATOR_MODULES: every dafgen module the generator imports
+    must be listed, or an edit to it would not invalidate the cache."""
+    code = ("import sys, dafgen.generate, dafgen.build; "
+            "print(sorted(m for m in sys.modules if m.startswith('dafgen.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, check=True)
+    loaded = {m.split(".", 1)[1] for m in ast.literal_eval(out.stdout)}
+    from dafgen.generate import GENERATOR_MODULES
+
+    assert loaded <= set(GENERATOR_MODULES), loaded - set(GENERATOR_MODULES)
