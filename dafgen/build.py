@@ -96,8 +96,14 @@ def _disks(quadrature, removable, outer_error, symmetric, log):
 def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, method,
             removable, outer_meta, scalar_path):
     # Two truncations of the series about 0: fewer terms on the inner half of the disk.
-    core = truncated(zero, zero.radius / 2)
-    series = [_series_code(core, "_series_0_core"), _series_code(zero, "_series_0")]
+    # The series about 0 is truncated per sub-disk: fewer terms where |γ| is smaller.
+    radii = [r for r in (zero.radius / 8, zero.radius / 2) if r >= 0.25] + [zero.radius]
+    levels, series = [], []
+    for k, radius in enumerate(radii):
+        fn = f"_series_0_{k}"
+        branch = truncated(zero, radius) if radius < zero.radius else zero
+        series.append(_series_code(branch, fn))
+        levels.append({"fn": fn, "r2": number(radius**2), "first": k == 0})
     disk_ctx = []
     for i, b in enumerate(disks, start=1):
         fn = f"_series_{i}"
@@ -123,7 +129,7 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
         series=series,
         outer_code=outer_code,
         r0sq=number(zero.radius**2),
-        coresq=number((zero.radius / 2) ** 2),
+        levels=levels,
         scalar_path=scalar_path,
         disks=disk_ctx,
         ring_lo=number(max(ring_lo, 0.0) ** 2),

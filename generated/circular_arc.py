@@ -49,7 +49,24 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
-def _series_0_core(g):
+def _series_0_0(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 8.66914417343502e-12 * x
+    t += 4.16118920324881e-09
+    t *= x
+    t += 1.331580545039619e-06
+    t *= x
+    t += 0.0002556634646476069
+    t *= x
+    t += 0.02454369260617026
+    t *= x
+    t += 0.7853981633974483
+    return g * np.exp(0.5 * h) * t
+
+
+def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -70,7 +87,7 @@ def _series_0_core(g):
     return g * np.exp(0.5 * h) * t
 
 
-def _series_0(g):
+def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -319,14 +336,21 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 4.0
-        core = a2 < 1.0
-        idx = np.flatnonzero(core)
+        below = a2 < 0.0625
+        idx = np.flatnonzero(below)
         if idx.size:
-            np.put(out, idx, _series_0_core(np.take(flat, idx)))
-        idx = np.flatnonzero(inner & ~core)
+            np.put(out, idx, _series_0_0(np.take(flat, idx)))
+        inside = a2 < 1.0
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
         if idx.size:
-            np.put(out, idx, _series_0(np.take(flat, idx)))
+            np.put(out, idx, _series_0_1(np.take(flat, idx)))
+        inside = a2 < 4.0
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
+        if idx.size:
+            np.put(out, idx, _series_0_2(np.take(flat, idx)))
+        inner = below
         rest = np.flatnonzero(~inner)
         if rest.size:
             z = np.take(flat, rest)

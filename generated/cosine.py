@@ -55,7 +55,28 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
-def _series_0_core(g):
+def _series_0_0(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 8.229267095626144e-19 * x
+    t += 8.888315016911184e-16
+    t *= x
+    t += 7.388185894270992e-13
+    t *= x
+    t += 4.537513595863347e-10
+    t *= x
+    t += 1.9457086363088974e-07
+    t *= x
+    t += 5.351411398837625e-05
+    t *= x
+    t += 0.008168185378041112
+    t *= x
+    t += 0.5
+    return g * np.exp(0.5 * h) * t
+
+
+def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -84,7 +105,7 @@ def _series_0_core(g):
     return g * np.exp(0.5 * h) * t
 
 
-def _series_0(g):
+def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -248,10 +269,12 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 0.96102850636293:
+        return _series_0_0(g)
     if a2 < 15.37645610180688:
-        return _series_0_core(g)
+        return _series_0_1(g)
     if a2 < 61.50582440722752:
-        return _series_0(g)
+        return _series_0_2(g)
     d = g - (-6.283185307179586j)
     if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_1(g)
@@ -281,14 +304,21 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 61.50582440722752
-        core = a2 < 15.37645610180688
-        idx = np.flatnonzero(core)
+        below = a2 < 0.96102850636293
+        idx = np.flatnonzero(below)
         if idx.size:
-            np.put(out, idx, _series_0_core(np.take(flat, idx)))
-        idx = np.flatnonzero(inner & ~core)
+            np.put(out, idx, _series_0_0(np.take(flat, idx)))
+        inside = a2 < 15.37645610180688
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
         if idx.size:
-            np.put(out, idx, _series_0(np.take(flat, idx)))
+            np.put(out, idx, _series_0_1(np.take(flat, idx)))
+        inside = a2 < 61.50582440722752
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
+        if idx.size:
+            np.put(out, idx, _series_0_2(np.take(flat, idx)))
+        inner = below
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)

@@ -46,7 +46,28 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
-def _series_0_core(g):
+def _series_0_0(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 1.1560268315565464e-18 * x
+    t += 1.2300125487761653e-15
+    t *= x
+    t += 1.0036902398013508e-12
+    t *= x
+    t += 6.022141438808106e-10
+    t *= x
+    t += 2.505210838544172e-07
+    t *= x
+    t += 6.613756613756614e-05
+    t *= x
+    t += 0.009523809523809525
+    t *= x
+    t += 0.5333333333333333
+    return g * np.exp(0.5 * h) * t
+
+
+def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -75,7 +96,7 @@ def _series_0_core(g):
     return g * np.exp(0.5 * h) * t
 
 
-def _series_0(g):
+def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -161,10 +182,12 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 0.96102850636293:
+        return _series_0_0(g)
     if a2 < 15.37645610180688:
-        return _series_0_core(g)
+        return _series_0_1(g)
     if a2 < 61.50582440722752:
-        return _series_0(g)
+        return _series_0_2(g)
     return _outer(g)
 
 
@@ -188,14 +211,21 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 61.50582440722752
-        core = a2 < 15.37645610180688
-        idx = np.flatnonzero(core)
+        below = a2 < 0.96102850636293
+        idx = np.flatnonzero(below)
         if idx.size:
-            np.put(out, idx, _series_0_core(np.take(flat, idx)))
-        idx = np.flatnonzero(inner & ~core)
+            np.put(out, idx, _series_0_0(np.take(flat, idx)))
+        inside = a2 < 15.37645610180688
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
         if idx.size:
-            np.put(out, idx, _series_0(np.take(flat, idx)))
+            np.put(out, idx, _series_0_1(np.take(flat, idx)))
+        inside = a2 < 61.50582440722752
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
+        if idx.size:
+            np.put(out, idx, _series_0_2(np.take(flat, idx)))
+        inner = below
         rest = np.flatnonzero(~inner)
         if rest.size:
             z = np.take(flat, rest)

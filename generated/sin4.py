@@ -74,7 +74,26 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
-def _series_0_core(g):
+def _series_0_0(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 8.714236568520434e-17 * x
+    t += 9.150801279680182e-14
+    t *= x
+    t += 7.305180024844786e-11
+    t *= x
+    t += 4.2204279079049527e-08
+    t *= x
+    t += 1.637941680748799e-05
+    t *= x
+    t += 0.0037514237919135424
+    t *= x
+    t += 0.375
+    return g * np.exp(0.5 * h) * t
+
+
+def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -99,7 +118,7 @@ def _series_0_core(g):
     return g * np.exp(0.5 * h) * t
 
 
-def _series_0(g):
+def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -363,10 +382,12 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 0.6608570396503526:
+        return _series_0_0(g)
     if a2 < 10.573712634405641:
-        return _series_0_core(g)
+        return _series_0_1(g)
     if a2 < 42.294850537622565:
-        return _series_0(g)
+        return _series_0_2(g)
     d = g - (-6.283185307179586j)
     if d.real * d.real + d.imag * d.imag < 6.559837773722159:
         return _series_1(g)
@@ -402,14 +423,21 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 42.294850537622565
-        core = a2 < 10.573712634405641
-        idx = np.flatnonzero(core)
+        below = a2 < 0.6608570396503526
+        idx = np.flatnonzero(below)
         if idx.size:
-            np.put(out, idx, _series_0_core(np.take(flat, idx)))
-        idx = np.flatnonzero(inner & ~core)
+            np.put(out, idx, _series_0_0(np.take(flat, idx)))
+        inside = a2 < 10.573712634405641
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
         if idx.size:
-            np.put(out, idx, _series_0(np.take(flat, idx)))
+            np.put(out, idx, _series_0_1(np.take(flat, idx)))
+        inside = a2 < 42.294850537622565
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
+        if idx.size:
+            np.put(out, idx, _series_0_2(np.take(flat, idx)))
+        inner = below
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)

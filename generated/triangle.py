@@ -43,7 +43,26 @@ BRANCHES = (
 FUNCTIONS = ("phi",)
 
 
-def _series_0_core(g):
+def _series_0_0(g):
+    # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
+    h = g
+    x = h * h
+    t = 2.8004749994457335e-15 * x
+    t += 2.038745799596494e-12
+    t *= x
+    t += 1.0764577821869488e-09
+    t *= x
+    t += 3.875248015873016e-07
+    t *= x
+    t += 8.680555555555556e-05
+    t *= x
+    t += 0.010416666666666666
+    t *= x
+    t += 0.5
+    return g * np.exp(0.5 * h) * t
+
+
+def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -70,7 +89,7 @@ def _series_0_core(g):
     return g * np.exp(0.5 * h) * t
 
 
-def _series_0(g):
+def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
@@ -139,10 +158,12 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
+    if a2 < 0.6608570396503526:
+        return _series_0_0(g)
     if a2 < 10.573712634405641:
-        return _series_0_core(g)
+        return _series_0_1(g)
     if a2 < 42.294850537622565:
-        return _series_0(g)
+        return _series_0_2(g)
     return _outer(g)
 
 
@@ -166,14 +187,21 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        inner = a2 < 42.294850537622565
-        core = a2 < 10.573712634405641
-        idx = np.flatnonzero(core)
+        below = a2 < 0.6608570396503526
+        idx = np.flatnonzero(below)
         if idx.size:
-            np.put(out, idx, _series_0_core(np.take(flat, idx)))
-        idx = np.flatnonzero(inner & ~core)
+            np.put(out, idx, _series_0_0(np.take(flat, idx)))
+        inside = a2 < 10.573712634405641
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
         if idx.size:
-            np.put(out, idx, _series_0(np.take(flat, idx)))
+            np.put(out, idx, _series_0_1(np.take(flat, idx)))
+        inside = a2 < 42.294850537622565
+        idx = np.flatnonzero(inside & ~below)
+        below = inside
+        if idx.size:
+            np.put(out, idx, _series_0_2(np.take(flat, idx)))
+        inner = below
         rest = np.flatnonzero(~inner)
         if rest.size:
             z = np.take(flat, rest)
