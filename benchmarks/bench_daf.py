@@ -44,16 +44,22 @@ def best_time(fn, arg, repeat=5):
     return best
 
 
-def worst_error(values, points, ref):
-    worst = 0.0
+def worst_error(values, points, ref, finite_only=False):
+    """Worst err/(max(1, κ)ε); with ``finite_only``, (worst over finite values, #non-finite)."""
+    worst, bad = 0.0, 0
     for z, got in zip(points, values):
         r, kappa = ref.phi_and_kappa(z)
         if r == 0:
             err = 0.0 if got == 0 else math.inf
         else:
             err = abs(got - r) / abs(r) / (max(1.0, kappa) * EPS)
-        worst = max(worst, err if np.isfinite(err) else math.inf)
-    return worst
+        if not np.isfinite(err):
+            bad += 1
+            err = math.inf
+        if finite_only and err == math.inf:
+            continue
+        worst = max(worst, err)
+    return (worst, bad) if finite_only else worst
 
 
 class BesselArc:
@@ -91,9 +97,10 @@ def main():
     t_exp = best_time(np.exp, g)
     print(f"baseline: one np.exp over {args.points:.0e} points: {t_exp * 1e9 / args.points:.1f} "
           "ns/point\n")
-    header = (f"{'shape':13s} {'derive s':>8s} {'ours err':>9s} {'naive err':>10s} "
+    header = (f"{'shape':13s} {'derive s':>8s} {'ours err':>9s} {'naive err':>14s} "
               f"{'ns/pt':>7s} {'x np.exp':>8s} {'x naive':>8s}")
-    print("accuracy: worst err/(max(1,kappa) eps); throughput as ratios in this run")
+    print("accuracy: worst err/(max(1,kappa) eps) (naive: worst finite error + number of NaN/inf "
+          "results); throughput as ratios in this run")
     print(header)
     print("-" * len(header))
     for path in discover(ROOT / "shapes"):
@@ -109,6 +116,7 @@ def main():
         if cf is None:
             # No closed form: the arc has an exact Bessel form (never used by dafgen).
             naive_err = naive_ratio = float("nan")
+            naive_bad = 0
             ours_err = float("nan")
             if src.name == "circular_arc":
                 radii = [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES
@@ -127,9 +135,11 @@ def main():
                 naive_vals = naive(z)
                 t_naive = best_time(naive, g)
             ours_err = worst_error(mod.phi(z), z, ref)
-            naive_err = worst_error(naive_vals, z, ref)
+            naive_err, naive_bad = worst_error(naive_vals, z, ref, finite_only=True)
             naive_ratio = t_ours / t_naive
-        print(f"{src.name:13s} {built.seconds:8.2f} {ours_err:9.3g} {naive_err:10.3g} "
+        naive_txt = f"{naive_err:.3g}" + (f"+{naive_bad}nan" if cf is not None and naive_bad
+                                            else "")
+        print(f"{src.name:13s} {built.seconds:8.2f} {ours_err:9.3g} {naive_txt:>14s} "
               f"{t_ours * 1e9 / args.points:7.1f} {t_ours / t_exp:8.2f} {naive_ratio:8.2f}")
     print("\n(circular_arc: no closed form, so no naive lambdify; its accuracy is measured "
           "against the exact Bessel form)")

@@ -9,6 +9,7 @@ shape and reused for every centre and every k.
 """
 
 import mpmath
+import numpy as np
 import sympy
 
 from dafgen.symbols import xi
@@ -81,8 +82,6 @@ class ShapeQuadrature:
         Used only to estimate errors and condition numbers when choosing branches,
         where two significant digits suffice.
         """
-        import numpy as np
-
         x = np.array([float(v) for v in self.nodes])
         wr = np.array([float(w * r) for w, r in zip(self.weights, self.values)])
         g = np.asarray(g, dtype=complex)[..., None]

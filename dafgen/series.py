@@ -21,6 +21,7 @@ import numpy as np
 
 TAIL = 1e-18        # truncate a series when the rest is below TAIL·min|T| on the disk
 MAX_TERMS = 90
+SCORE_SLACK = 1.25   # accept a disk whose error estimate is within 25 % of the best
 
 
 @dataclass
@@ -115,10 +116,13 @@ def choose_radius(quadrature, center, candidates, outer_error, symmetric, exclud
         for c, r in exclude:
             mask &= np.abs(z - c) >= r
         o = float(np.max(outer_error(z[mask], phi[mask], dphi[mask]))) if mask.any() else 0.0
-        score = max(s, o)
-        table.append((radius, s, o))
-        if best is None or score < best[1] * 0.999:
-            best = (branch, score)
-    if best is None:
+        table.append((radius, s, o, branch))
+    if not table:
         raise ValueError(f"no usable series radius about {center}")
-    return best[0], best[1], table
+    # The smallest disk whose estimate is within SCORE_SLACK of the best: a smaller disk
+    # sends fewer points through the (longer) series, at no real cost in accuracy.
+    best = min(max(s, o) for _, s, o, _ in table)
+    for _, s, o, branch in table:      # candidates are in increasing radius
+        if max(s, o) <= SCORE_SLACK * best:
+            return branch, max(s, o), [row[:3] for row in table]
+    raise AssertionError("unreachable")

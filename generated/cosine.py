@@ -28,22 +28,22 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 7.842564912528778,
-        "terms": 16,
+        "radius": 6.503449126242364,
+        "terms": 14,
         "variable": "h**2",
     },
     {
         "kind": "series",
         "center": -6.283185307179586j,
-        "radius": 2.5612180254172348,
-        "terms": 20,
+        "radius": 1.3578564408505165,
+        "terms": 16,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 6.283185307179586j,
-        "radius": 2.5612180254172348,
-        "terms": 20,
+        "radius": 1.3578564408505165,
+        "terms": 16,
         "variable": "h",
     },
     {
@@ -59,9 +59,7 @@ def _series_0_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 8.229267095626144e-19 * x
-    t += 8.888315016911184e-16
-    t *= x
+    t = 8.888315016911184e-16 * x
     t += 7.388185894270992e-13
     t *= x
     t += 4.537513595863347e-10
@@ -80,9 +78,7 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 7.479790803396139e-32 * x
-    t += 1.7909069388702027e-28
-    t *= x
+    t = 1.7909069388702027e-28 * x
     t += 3.6138602299678033e-25
     t *= x
     t += 6.047395352022537e-22
@@ -109,11 +105,7 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 5.249210162543818e-46 * x
-    t += 2.2149490246578812e-42
-    t *= x
-    t += 8.229257439210567e-39
-    t *= x
+    t = 8.229257439210567e-39 * x
     t += 2.6687763933777245e-35
     t *= x
     t += 7.479790803396139e-32
@@ -146,15 +138,7 @@ def _series_1(g):
     # Series about gamma = -6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-6.283185307179586j)
     x = h
-    t = (-3.876123557504133e-43+3.1650950790079566e-27j) * x
-    t += (3.216122652042819e-25+3.9386143114895354e-41j)
-    t *= x
-    t += (-7.73015952075796e-40+6.312154268594013e-24j)
-    t *= x
-    t += (5.25418665288092e-22+6.434522866573365e-38j)
-    t *= x
-    t += (-1.273913879160702e-36+1.0402296237965514e-20j)
-    t *= x
+    t = (-1.273913879160702e-36+1.0402296237965514e-20j) * x
     t += (6.922075997959856e-19+8.477098214356257e-35j)
     t *= x
     t += (-1.698479576665833e-33+1.3869138251521833e-17j)
@@ -191,15 +175,7 @@ def _series_2(g):
     # Series about gamma = 6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (6.283185307179586j)
     x = h
-    t = (-3.876123557504133e-43-3.1650950790079566e-27j) * x
-    t += (3.216122652042819e-25-3.9386143114895354e-41j)
-    t *= x
-    t += (-7.73015952075796e-40-6.312154268594013e-24j)
-    t *= x
-    t += (5.25418665288092e-22-6.434522866573365e-38j)
-    t *= x
-    t += (-1.273913879160702e-36-1.0402296237965514e-20j)
-    t *= x
+    t = (-1.273913879160702e-36-1.0402296237965514e-20j) * x
     t += (6.922075997959856e-19-8.477098214356257e-35j)
     t *= x
     t += (-1.698479576665833e-33-1.3869138251521833e-17j)
@@ -269,17 +245,17 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 0.96102850636293:
+    if a2 < 0.6608570396503526:
         return _series_0_0(g)
-    if a2 < 15.37645610180688:
+    if a2 < 10.573712634405641:
         return _series_0_1(g)
-    if a2 < 61.50582440722752:
+    if a2 < 42.294850537622565:
         return _series_0_2(g)
     d = g - (-6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
+    if d.real * d.real + d.imag * d.imag < 1.843774113959232:
         return _series_1(g)
     d = g - (6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
+    if d.real * d.real + d.imag * d.imag < 1.843774113959232:
         return _series_2(g)
     return _outer(g)
 
@@ -304,16 +280,16 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        below = a2 < 0.96102850636293
+        below = a2 < 0.6608570396503526
         idx = np.flatnonzero(below)
         if idx.size:
             np.put(out, idx, _series_0_0(np.take(flat, idx)))
-        inside = a2 < 15.37645610180688
+        inside = a2 < 10.573712634405641
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
             np.put(out, idx, _series_0_1(np.take(flat, idx)))
-        inside = a2 < 61.50582440722752
+        inside = a2 < 42.294850537622565
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
@@ -322,18 +298,18 @@ def phi(gamma):
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)
-            cand = np.flatnonzero((a2r > 13.853040446509427) & (a2r < 78.22347030964976))
+            cand = np.flatnonzero((a2r > 24.258864441494396) & (a2r < 58.38551899513894))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
                 z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
+                hit = free & (d.real * d.real + d.imag * d.imag < 1.843774113959232)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
+                hit = free & (d.real * d.real + d.imag * d.imag < 1.843774113959232)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit

@@ -35,15 +35,15 @@ BRANCHES = (
     {
         "kind": "series",
         "center": -3.141592653589793j,
-        "radius": 2.9845130209103035,
-        "terms": 22,
+        "radius": 1.8175517459066475,
+        "terms": 18,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 3.141592653589793j,
-        "radius": 2.9845130209103035,
-        "terms": 22,
+        "radius": 1.8175517459066475,
+        "terms": 18,
         "variable": "h",
     },
     {
@@ -99,15 +99,7 @@ def _series_1(g):
     # Series about gamma = -3.141592653589793j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-3.141592653589793j)
     x = h
-    t = (-2.850316919387676e-29-1.745315745941831e-45j) * x
-    t += (1.0966142251290895e-44-1.7909069388702034e-28j)
-    t *= x
-    t += (-5.751637192425895e-26-3.521862038780621e-42j)
-    t *= x
-    t += (2.2128511815979948e-41-3.6138602299678047e-25j)
-    t *= x
-    t += (-9.624728631053393e-23-5.893446555340712e-39j)
-    t *= x
+    t = (-9.624728631053393e-23-5.893446555340712e-39j) * x
     t += (3.7029616805164916e-38-6.047395352022539e-22j)
     t *= x
     t += (-1.3097285362923857e-19-8.019774298612091e-36j)
@@ -148,15 +140,7 @@ def _series_2(g):
     # Series about gamma = 3.141592653589793j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (3.141592653589793j)
     x = h
-    t = (-2.850316919387676e-29+1.745315745941831e-45j) * x
-    t += (1.0966142251290895e-44+1.7909069388702034e-28j)
-    t *= x
-    t += (-5.751637192425895e-26+3.521862038780621e-42j)
-    t *= x
-    t += (2.2128511815979948e-41+3.6138602299678047e-25j)
-    t *= x
-    t += (-9.624728631053393e-23+5.893446555340712e-39j)
-    t *= x
+    t = (-9.624728631053393e-23+5.893446555340712e-39j) * x
     t += (3.7029616805164916e-38+6.047395352022539e-22j)
     t *= x
     t += (-1.3097285362923857e-19+8.019774298612091e-36j)
@@ -231,10 +215,10 @@ def _phi_scalar(g):
     if a2 < 1.0:
         return _series_0_1(g)
     d = g - (-3.141592653589793j)
-    if d.real * d.real + d.imag * d.imag < 8.907317971983145:
+    if d.real * d.real + d.imag * d.imag < 3.3034943490483024:
         return _series_1(g)
     d = g - (3.141592653589793j)
-    if d.real * d.real + d.imag * d.imag < 8.907317971983145:
+    if d.real * d.real + d.imag * d.imag < 3.3034943490483024:
         return _series_2(g)
     return _outer(g)
 
@@ -272,18 +256,18 @@ def phi(gamma):
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)
-            cand = np.flatnonzero((a2r > 0.024674011002723394) & (a2r < 37.52917073514228))
+            cand = np.flatnonzero((a2r > 1.7530843252184083) & (a2r < 24.593113175056914))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
                 z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-3.141592653589793j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 8.907317971983145)
+                hit = free & (d.real * d.real + d.imag * d.imag < 3.3034943490483024)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (3.141592653589793j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 8.907317971983145)
+                hit = free & (d.real * d.real + d.imag * d.imag < 3.3034943490483024)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit

@@ -27,8 +27,8 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 6.503449126242364,
-        "terms": 15,
+        "radius": 4.47213595499958,
+        "terms": 13,
         "variable": "h**2",
     },
     {
@@ -63,9 +63,7 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 1.6231487990164767e-27 * x
-    t += 2.986593790190317e-24
-    t *= x
+    t = 2.986593790190317e-24 * x
     t += 4.515729810767759e-21
     t *= x
     t += 5.491127449893595e-18
@@ -90,11 +88,7 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 2.7182512914095473e-41 * x
-    t += 9.43776848377395e-38
-    t *= x
-    t += 2.846430974706223e-34
-    t *= x
+    t = 2.846430974706223e-34 * x
     t += 7.37794908643853e-31
     t *= x
     t += 1.6231487990164767e-27
@@ -158,11 +152,11 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 0.6608570396503526:
+    if a2 < 0.31250000000000006:
         return _series_0_0(g)
-    if a2 < 10.573712634405641:
+    if a2 < 5.000000000000001:
         return _series_0_1(g)
-    if a2 < 42.294850537622565:
+    if a2 < 20.000000000000004:
         return _series_0_2(g)
     return _outer(g)
 
@@ -187,16 +181,16 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        below = a2 < 0.6608570396503526
+        below = a2 < 0.31250000000000006
         idx = np.flatnonzero(below)
         if idx.size:
             np.put(out, idx, _series_0_0(np.take(flat, idx)))
-        inside = a2 < 10.573712634405641
+        inside = a2 < 5.000000000000001
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
             np.put(out, idx, _series_0_1(np.take(flat, idx)))
-        inside = a2 < 42.294850537622565
+        inside = a2 < 20.000000000000004
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:

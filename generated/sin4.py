@@ -33,36 +33,36 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 6.503449126242364,
-        "terms": 14,
+        "radius": 5.392986989505823,
+        "terms": 13,
         "variable": "h**2",
     },
     {
         "kind": "series",
         "center": -6.283185307179586j,
-        "radius": 2.5612180254172348,
-        "terms": 19,
+        "radius": 1.6777146144595365,
+        "terms": 16,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 6.283185307179586j,
-        "radius": 2.5612180254172348,
-        "terms": 19,
+        "radius": 1.6777146144595365,
+        "terms": 16,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": -12.566370614359172j,
-        "radius": 3.1645413924377714,
-        "terms": 21,
+        "radius": 1.6777146144595365,
+        "terms": 16,
         "variable": "h",
     },
     {
         "kind": "series",
         "center": 12.566370614359172j,
-        "radius": 3.1645413924377714,
-        "terms": 21,
+        "radius": 1.6777146144595365,
+        "terms": 16,
         "variable": "h",
     },
     {
@@ -122,9 +122,7 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 2.528272501540916e-40 * x
-    t += 9.347093062233813e-37
-    t *= x
+    t = 9.347093062233813e-37 * x
     t += 3.0131686911934377e-33
     t *= x
     t += 8.38288862027791e-30
@@ -155,13 +153,7 @@ def _series_1(g):
     # Series about gamma = -6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-6.283185307179586j)
     x = h
-    t = (1.549302385989928e-26+1.8973482079139225e-42j) * x
-    t += (-6.636881604555199e-41+5.419425102140514e-25j)
-    t *= x
-    t += (2.9445059304541953e-23+3.605979762801129e-39j)
-    t *= x
-    t += (-1.290060103326134e-37+1.0534140163713524e-21j)
-    t *= x
+    t = (-1.290060103326134e-37+1.0534140163713524e-21j) * x
     t += (4.5503168473189836e-20+5.572530962175468e-36j)
     t *= x
     t += (-2.0562394222301896e-34+1.679046908595869e-18j)
@@ -198,13 +190,7 @@ def _series_2(g):
     # Series about gamma = 6.283185307179586j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (6.283185307179586j)
     x = h
-    t = (1.549302385989928e-26-1.8973482079139225e-42j) * x
-    t += (-6.636881604555199e-41-5.419425102140514e-25j)
-    t *= x
-    t += (2.9445059304541953e-23-3.605979762801129e-39j)
-    t *= x
-    t += (-1.290060103326134e-37-1.0534140163713524e-21j)
-    t *= x
+    t = (-1.290060103326134e-37-1.0534140163713524e-21j) * x
     t += (4.5503168473189836e-20-5.572530962175468e-36j)
     t *= x
     t += (-2.0562394222301896e-34-1.679046908595869e-18j)
@@ -241,17 +227,7 @@ def _series_3(g):
     # Series about gamma = -12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (-12.566370614359172j)
     x = h
-    t = (2.911007377992477e-30+7.129911735505633e-46j) * x
-    t += (-8.544338656882939e-44+3.488490993007878e-28j)
-    t *= x
-    t += (5.260871373851139e-27+1.2885418577425471e-42j)
-    t *= x
-    t += (-1.88965001929256e-40+7.715081689709261e-25j)
-    t *= x
-    t += (6.649818920440404e-24+1.6287358911653696e-39j)
-    t *= x
-    t += (-3.4426069647505005e-37+1.405550958507946e-21j)
-    t *= x
+    t = (-3.4426069647505005e-37+1.405550958507946e-21j) * x
     t += (3.559024479191071e-21+8.71709587305684e-37j)
     t *= x
     t += (-5.03182825261073e-34+2.0543997894389162e-18j)
@@ -288,17 +264,7 @@ def _series_4(g):
     # Series about gamma = 12.566370614359172j: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g - (12.566370614359172j)
     x = h
-    t = (2.911007377992477e-30-7.129911735505633e-46j) * x
-    t += (-8.544338656882939e-44-3.488490993007878e-28j)
-    t *= x
-    t += (5.260871373851139e-27-1.2885418577425471e-42j)
-    t *= x
-    t += (-1.88965001929256e-40-7.715081689709261e-25j)
-    t *= x
-    t += (6.649818920440404e-24-1.6287358911653696e-39j)
-    t *= x
-    t += (-3.4426069647505005e-37-1.405550958507946e-21j)
-    t *= x
+    t = (-3.4426069647505005e-37-1.405550958507946e-21j) * x
     t += (3.559024479191071e-21-8.71709587305684e-37j)
     t *= x
     t += (-5.03182825261073e-34-2.0543997894389162e-18j)
@@ -382,23 +348,23 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 0.6608570396503526:
+    if a2 < 0.4544423229527981:
         return _series_0_0(g)
-    if a2 < 10.573712634405641:
+    if a2 < 7.271077167244769:
         return _series_0_1(g)
-    if a2 < 42.294850537622565:
+    if a2 < 29.084308668979077:
         return _series_0_2(g)
     d = g - (-6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
+    if d.real * d.real + d.imag * d.imag < 2.8147263275711114:
         return _series_1(g)
     d = g - (6.283185307179586j)
-    if d.real * d.real + d.imag * d.imag < 6.559837773722159:
+    if d.real * d.real + d.imag * d.imag < 2.8147263275711114:
         return _series_2(g)
     d = g - (-12.566370614359172j)
-    if d.real * d.real + d.imag * d.imag < 10.01432222445199:
+    if d.real * d.real + d.imag * d.imag < 2.8147263275711114:
         return _series_3(g)
     d = g - (12.566370614359172j)
-    if d.real * d.real + d.imag * d.imag < 10.01432222445199:
+    if d.real * d.real + d.imag * d.imag < 2.8147263275711114:
         return _series_4(g)
     return _outer(g)
 
@@ -423,16 +389,16 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        below = a2 < 0.6608570396503526
+        below = a2 < 0.4544423229527981
         idx = np.flatnonzero(below)
         if idx.size:
             np.put(out, idx, _series_0_0(np.take(flat, idx)))
-        inside = a2 < 10.573712634405641
+        inside = a2 < 7.271077167244769
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
             np.put(out, idx, _series_0_1(np.take(flat, idx)))
-        inside = a2 < 42.294850537622565
+        inside = a2 < 29.084308668979077
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
@@ -441,28 +407,28 @@ def phi(gamma):
         rest = np.flatnonzero(~inner)
         if rest.size:
             a2r = np.take(a2, rest)
-            cand = np.flatnonzero((a2r > 13.853040446509427) & (a2r < 247.46159256558823))
+            cand = np.flatnonzero((a2r > 21.210360301503293) & (a2r < 202.8939640058513))
             if cand.size:
                 keep = np.ones(rest.shape, dtype=bool)
                 z = np.take(flat, rest[cand])
                 free = np.ones(cand.shape, dtype=bool)
                 d = z - (-6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
+                hit = free & (d.real * d.real + d.imag * d.imag < 2.8147263275711114)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_1(z[hit]))
                     free &= ~hit
                 d = z - (6.283185307179586j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 6.559837773722159)
+                hit = free & (d.real * d.real + d.imag * d.imag < 2.8147263275711114)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_2(z[hit]))
                     free &= ~hit
                 d = z - (-12.566370614359172j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 10.01432222445199)
+                hit = free & (d.real * d.real + d.imag * d.imag < 2.8147263275711114)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_3(z[hit]))
                     free &= ~hit
                 d = z - (12.566370614359172j)
-                hit = free & (d.real * d.real + d.imag * d.imag < 10.01432222445199)
+                hit = free & (d.real * d.real + d.imag * d.imag < 2.8147263275711114)
                 if hit.any():
                     np.put(out, rest[cand[hit]], _series_4(z[hit]))
                     free &= ~hit

@@ -30,8 +30,8 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 5.392986989505823,
-        "terms": 14,
+        "radius": 3.7085199795434085,
+        "terms": 12,
         "variable": "h**2",
     },
     {
@@ -47,9 +47,7 @@ def _series_0_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 5.600608144033136e-15 * x
-    t += 4.076496117845529e-12
-    t *= x
+    t = 4.076496117845529e-12 * x
     t += 2.150813107768064e-09
     t *= x
     t += 7.720220656622024e-07
@@ -66,11 +64,7 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 1.6969278853016303e-27 * x
-    t += 3.135920489050152e-24
-    t *= x
-    t += 4.7665855059936865e-21
-    t *= x
+    t = 4.7665855059936865e-21 * x
     t += 5.834233890809254e-18
     t *= x
     t += 5.600608144033136e-15
@@ -93,11 +87,7 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 9.774831607494648e-38 * x
-    t += 2.955909045071523e-34
-    t *= x
-    t += 7.685363173623433e-31
-    t *= x
+    t = 7.685363173623433e-31 * x
     t += 1.6969278853016303e-27
     t *= x
     t += 3.135920489050152e-24
@@ -162,11 +152,11 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 0.4544423229527981:
+    if a2 < 0.21489250685426003:
         return _series_0_0(g)
-    if a2 < 7.271077167244769:
+    if a2 < 3.4382801096681606:
         return _series_0_1(g)
-    if a2 < 29.084308668979077:
+    if a2 < 13.753120438672642:
         return _series_0_2(g)
     return _outer(g)
 
@@ -191,16 +181,16 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        below = a2 < 0.4544423229527981
+        below = a2 < 0.21489250685426003
         idx = np.flatnonzero(below)
         if idx.size:
             np.put(out, idx, _series_0_0(np.take(flat, idx)))
-        inside = a2 < 7.271077167244769
+        inside = a2 < 3.4382801096681606
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
             np.put(out, idx, _series_0_1(np.take(flat, idx)))
-        inside = a2 < 29.084308668979077
+        inside = a2 < 13.753120438672642
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:

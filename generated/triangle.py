@@ -30,8 +30,8 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 6.503449126242364,
-        "terms": 15,
+        "radius": 3.7085199795434085,
+        "terms": 12,
         "variable": "h**2",
     },
     {
@@ -47,9 +47,7 @@ def _series_0_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 2.8004749994457335e-15 * x
-    t += 2.038745799596494e-12
-    t *= x
+    t = 2.038745799596494e-12 * x
     t += 1.0764577821869488e-09
     t *= x
     t += 3.875248015873016e-07
@@ -66,11 +64,7 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 8.48464144940431e-28 * x
-    t += 1.5679617398499164e-24
-    t *= x
-    t += 2.3833018445718728e-21
-    t *= x
+    t = 2.3833018445718728e-21 * x
     t += 2.9171614577559724e-18
     t *= x
     t += 2.8004749994457335e-15
@@ -93,13 +87,7 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 1.4044298338949328e-41 * x
-    t += 4.887415821954366e-38
-    t *= x
-    t += 1.4779545445590005e-34
-    t *= x
-    t += 3.842681815853401e-31
-    t *= x
+    t = 3.842681815853401e-31 * x
     t += 8.48464144940431e-28
     t *= x
     t += 1.5679617398499164e-24
@@ -158,11 +146,11 @@ def _outer_large(g):
 def _phi_scalar(g):
     # The same branches as phi, in plain complex arithmetic for one value.
     a2 = g.real * g.real + g.imag * g.imag
-    if a2 < 0.6608570396503526:
+    if a2 < 0.21489250685426003:
         return _series_0_0(g)
-    if a2 < 10.573712634405641:
+    if a2 < 3.4382801096681606:
         return _series_0_1(g)
-    if a2 < 42.294850537622565:
+    if a2 < 13.753120438672642:
         return _series_0_2(g)
     return _outer(g)
 
@@ -187,16 +175,16 @@ def phi(gamma):
         flat = g.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
         a2 = flat.real * flat.real + flat.imag * flat.imag
-        below = a2 < 0.6608570396503526
+        below = a2 < 0.21489250685426003
         idx = np.flatnonzero(below)
         if idx.size:
             np.put(out, idx, _series_0_0(np.take(flat, idx)))
-        inside = a2 < 10.573712634405641
+        inside = a2 < 3.4382801096681606
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
             np.put(out, idx, _series_0_1(np.take(flat, idx)))
-        inside = a2 < 42.294850537622565
+        inside = a2 < 13.753120438672642
         idx = np.flatnonzero(inside & ~below)
         below = inside
         if idx.size:
