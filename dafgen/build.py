@@ -8,7 +8,7 @@ removable points (:mod:`dafgen.series`), and emit the code (:mod:`dafgen.printer
 """
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mpmath
 import numpy as np
@@ -34,12 +34,7 @@ class Built:
     name: str
     code: str
     method: str
-    formula: str
-    phi_text: str
-    removable: list
-    branches: list
     seconds: float
-    notes: list = field(default_factory=list)
 
 
 def _symmetric(expr):
@@ -136,7 +131,7 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
         ring_hi=number(ring_hi**2),
         pieces=_pieces_code(valid.pieces),
     )
-    return code, branches
+    return code
 
 
 def build(source, rel_source, log=print):
@@ -155,11 +150,10 @@ def build(source, rel_source, log=print):
         say(f"no elementary closed form ({exc}); using the fallback route")
     if cf is None:
         fb = fallback.prepare(valid, quadrature, symmetric, say, where=str(source.path))
-        code, branches = _render(source, rel_source, valid, fb.zero, [], fb.code, None,
+        code = _render(source, rel_source, valid, fb.zero, [], fb.code, None,
                                  fb.method, [], fb.meta, scalar_path=False)
-        return Built(name=source.name, code=code, method=fb.method, formula=str(valid.expr),
-                     phi_text=fb.method, removable=[], branches=branches,
-                     seconds=time.perf_counter() - start, notes=valid.notes)
+        return Built(name=source.name, code=code, method=fb.method,
+                     seconds=time.perf_counter() - start)
     cn = outer.numeric(cf)
     method = "closed form (sympy, term by term), series about the removable points"
     removable = [number(complex(sympy.N(z, 30))) for z in cf.removable]
@@ -170,7 +164,7 @@ def build(source, rel_source, log=print):
     disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
     meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
             "region": '"outside every series disk"'}
-    code, branches = _render(source, rel_source, valid, zero, disks, outer.code(cn),
+    code = _render(source, rel_source, valid, zero, disks, outer.code(cn),
                              str(cf.expr), method, removable, meta, scalar_path=True)
     radii = [(b.center, b.radius) for b in [zero, *disks]]
     err = selfcheck.worst(selfcheck.load(code), selfcheck.quick_points(
@@ -180,6 +174,5 @@ def build(source, rel_source, log=print):
     if not err <= BAR:
         raise ShapeError(f"{source.path}: generated phi misses the accuracy bar ({err:.3g} > "
                          f"{BAR} x max(1, kappa) eps); not generating it")
-    return Built(name=source.name, code=code, method=method, formula=str(valid.expr),
-                 phi_text=str(cf.expr), removable=removable, branches=branches,
-                 seconds=time.perf_counter() - start, notes=valid.notes)
+    return Built(name=source.name, code=code, method=method,
+                 seconds=time.perf_counter() - start)
