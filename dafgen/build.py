@@ -150,8 +150,8 @@ def build(source, rel_source, log=print):
         say(f"no elementary closed form ({exc}); using the fallback route")
     if cf is None:
         fb = fallback.prepare(valid, quadrature, symmetric, say, where=str(source.path))
-        code = _render(source, rel_source, valid, fb.zero, [], fb.code, None,
-                                 fb.method, [], fb.meta, scalar_path=False)
+        code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],
+                       fb.meta, scalar_path=False)
         return Built(name=source.name, code=code, method=fb.method,
                      seconds=time.perf_counter() - start)
     cn = outer.numeric(cf)
@@ -164,8 +164,8 @@ def build(source, rel_source, log=print):
     disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
     meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
             "region": '"outside every series disk"'}
-    code = _render(source, rel_source, valid, zero, disks, outer.code(cn),
-                             str(cf.expr), method, removable, meta, scalar_path=True)
+    code = _render(source, rel_source, valid, zero, disks, outer.code(cn), str(cf.expr),
+                   method, removable, meta, scalar_path=True)
     radii = [(b.center, b.radius) for b in [zero, *disks]]
     err = selfcheck.worst(selfcheck.load(code), selfcheck.quick_points(
         [complex(sympy.N(z)) for z in cf.removable], radii), reference)
