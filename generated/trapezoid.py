@@ -175,6 +175,11 @@ def phi(gamma):
         g = complex(gamma)
         if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
             return np.complex128(_phi_scalar(g))
+    elif np.size(gamma) <= 8:                    # a few values (one per vehicle mode)
+        g = np.asarray(gamma, dtype=np.complex128)
+        if np.all(np.abs(g) < 1e300) and np.all(g.real <= 700.0):
+            values = [_phi_scalar(complex(v)) for v in g.reshape(-1)]
+            return np.array(values, dtype=np.complex128).reshape(g.shape)
     # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         g = np.asarray(gamma, dtype=np.complex128)

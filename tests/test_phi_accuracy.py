@@ -150,3 +150,13 @@ def test_scalar_fast_path_meets_the_bar(case):
     assert all(isinstance(v, np.complex128) for v in values)
     worst, where = _worst(values, z, ref.phi_and_kappa)
     assert worst <= BAR, f"{name} (scalar): {worst:.3g} at {where}"
+
+
+def test_small_arrays_take_the_scalar_path_and_keep_their_shape(case):
+    name, mod, ref, removable = case
+    z = stress_points(removable, _radii(mod), seed=5, n=40)[:8].reshape(2, 4)
+    small = mod.phi(z)
+    assert small.shape == (2, 4) and small.dtype == np.complex128
+    assert np.array_equal(small.ravel(), np.array([mod.phi(complex(v)) for v in z.ravel()]))
+    worst, where = _worst(small.ravel(), z.ravel(), ref.phi_and_kappa)
+    assert worst <= BAR, (name, worst, where)
