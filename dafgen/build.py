@@ -49,7 +49,7 @@ def _symmetric(expr):
 def _series_code(branch, fn):
     lines = horner("t", "x", branch.coeffs)
     return {"fn": fn, "center": number(branch.center), "zero": branch.center == 0,
-            "even": branch.even, "lines": lines}
+            "even": branch.even, "lines": lines, "mirror": None}
 
 
 def _pieces_code(pieces):
@@ -100,9 +100,16 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
         series.append(_series_code(branch, fn))
         levels.append({"fn": fn, "r2": number(radius**2), "first": k == 0})
     disk_ctx = []
+    emitted = {}   # centre -> function name, to reuse a disk for its complex conjugate
     for i, b in enumerate(disks, start=1):
         fn = f"_series_{i}"
-        series.append(_series_code(b, fn))
+        twin = emitted.get(b.center.conjugate())
+        if twin is not None and twin[1] == b.radius:
+            # Φ(conj γ) = conj Φ(γ) for a real shape: the conjugate disk reuses its twin.
+            series.append({"fn": fn, "center": number(b.center), "mirror": twin[0]})
+        else:
+            series.append(_series_code(b, fn))
+            emitted[b.center] = (fn, b.radius)
         disk_ctx.append({"fn": fn, "center": number(b.center), "rho2": number(b.radius**2)})
     branches = [
         {"kind": '"series"', "center": number(b.center), "radius": number(b.radius),
