@@ -22,7 +22,7 @@ import sympy
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
-from reference import Reference  # noqa: E402
+from reference import GaussianReference, Reference  # noqa: E402
 from stress import stress_points  # noqa: E402
 
 from dafgen import daf  # noqa: E402
@@ -124,6 +124,11 @@ def main():
                 z = stress_points((), radii, seed=7, n=n_stress)
                 z = z[np.abs(z) < 1e12]
                 ours_err = worst_error(mod.phi(z), z, BesselArc())
+            elif src.name == "gaussian":
+                radii = [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES
+                         if b["kind"] == "series"]
+                z = stress_points((), radii, seed=7, n=n_stress)
+                ours_err = worst_error(mod.phi(z), z, GaussianReference("0.2"))
         else:
             removable = [complex(sympy.N(p)) for p in cf.removable]
             ref = Reference(cf.expr, removable, valid.pieces)
@@ -141,8 +146,8 @@ def main():
                                             else "")
         print(f"{src.name:13s} {built.seconds:8.2f} {ours_err:9.3g} {naive_txt:>14s} "
               f"{t_ours * 1e9 / args.points:7.1f} {t_ours / t_exp:8.2f} {naive_ratio:8.2f}")
-    print("\n(circular_arc: no closed form, so no naive lambdify; its accuracy is measured "
-          "against the exact Bessel form)")
+    print("\n(circular_arc, gaussian: no elementary closed form, so no naive lambdify; their "
+          "accuracy is measured against the exact Bessel and erf forms)")
 
 
 if __name__ == "__main__":

@@ -14,10 +14,10 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen import fallback, outer, selfcheck
+from dafgen import end_expansion, fallback, outer, selfcheck
 from dafgen.derive import NotElementary, closed_form
 from dafgen.moments import ShapeQuadrature
-from dafgen.printer import horner, number, print_expr
+from dafgen.printer import horner, number, print_expr, wrapped
 from dafgen.render import header, render
 from dafgen.safe_expr import ShapeError
 from dafgen.series import choose_radius, truncated
@@ -62,8 +62,8 @@ def _pieces_code(pieces):
             "lo": number(float(sympy.N(p.lo, 30))),
             "hi": number(float(sympy.N(p.hi, 30))),
             "last": i == len(pieces) - 1,
-            "shape": print_expr(p.expr, "x_m"),
-            "slope": print_expr(d, "x_m"),
+            "shape": wrapped(print_expr(p.expr, "x_m"), 8, "out[m] = "),
+            "slope": wrapped(print_expr(d, "x_m"), 12, "out[m] = "),
         })
     return out
 
@@ -156,7 +156,8 @@ def build(source, rel_source, log=print):
         cf = None
         say(f"no elementary closed form ({exc}); using the fallback route")
     if cf is None:
-        fb = fallback.prepare(valid, quadrature, symmetric, say, where=str(source.path))
+        route = end_expansion if end_expansion.applies(valid) else fallback
+        fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],
                        fb.meta, scalar_path=False)
         return Built(name=source.name, code=code, method=fb.method,

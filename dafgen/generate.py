@@ -23,8 +23,8 @@ INIT_TEMPLATE = "init.py.j2"
 
 
 GENERATOR_MODULES = ("symbols", "safe_expr", "shape_file", "pieces", "validate", "derive",
-                     "moments", "series", "outer", "fallback", "printer", "render", "build",
-                     "selfcheck", "generate")
+                     "moments", "series", "outer", "fallback", "end_expansion", "printer",
+                     "render", "build", "selfcheck", "generate")
 
 
 def generator_version():

@@ -7,6 +7,8 @@ unevaluated ``Integral`` in particular is an error, never a call to a quadrature
 coefficients, which is what the hot paths of ``phi`` are made of.
 """
 
+import textwrap
+
 import sympy
 from sympy.printing.numpy import NumPyPrinter
 
@@ -45,6 +47,20 @@ def print_expr(expr, variable="x"):
 
     expr = sympy.sympify(expr).subs(xi, sympy.Symbol(variable, real=True))
     return DafPrinter().doprint(expr)
+
+
+def wrapped(code, indent, lead, width=100):
+    """``code`` as the right-hand side of ``lead`` at ``indent`` spaces, within ``width``.
+
+    A long expression is put in parentheses and broken at spaces (sympy prints spaces
+    only between operands), so the generated file stays within the linter's line length.
+    """
+    if indent + len(lead) + len(code) <= width:
+        return code
+    inner = " " * (indent + 4)
+    lines = textwrap.wrap(code, width=width - len(inner), break_long_words=False,
+                          break_on_hyphens=False)
+    return "(\n" + "\n".join(inner + line for line in lines) + "\n" + " " * indent + ")"
 
 
 def number(value):

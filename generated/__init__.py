@@ -2,12 +2,13 @@
 # Do not edit: change the shape file and run `dafgen generate`.
 """Generated DAF library: one module per shape, each with ``phi``, ``shape``, ``slope``.
 
-Shapes: circular_arc, cosine, half_sine, poly2, poly4, sin4, trapezoid, triangle.
+Shapes: circular_arc, cosine, gaussian, half_sine, poly2, poly4, sin4, trapezoid, triangle.
 """
 
 SHAPES = (
     "circular_arc",
     "cosine",
+    "gaussian",
     "half_sine",
     "poly2",
     "poly4",

@@ -178,18 +178,53 @@ def test_add_a_shape_end_to_end(tmp_path):
 
 
 def test_fallback_that_cannot_meet_the_bar_stops_naming_the_shape(tmp_path):
-    """A truncated Gaussian has no elementary Φ and grows too fast off the real axis for the
-    end-ray rules: generation must stop with an error that names the file, not emit code."""
+    """A narrow truncated Gaussian (σ = b/10) has no elementary Φ; its end expansion only
+    converges from |γ| = 150, and no fixed Gauss–Legendre rule (≤ 128 nodes) meets the bar
+    below that: generation must stop with an error that names the file, not emit code."""
     shapes = tmp_path / "shapes"
     shapes.mkdir()
     (shapes / "gauss.py").write_text(
-        '"""Truncated Gaussian dip."""\n\nfrom sympy import exp\n\nfrom dafgen import xi\n\n'
-        "r = exp(-(xi - 0.5)**2/(2*0.15**2)) - exp(-0.25/(2*0.15**2))\n")
+        '"""Narrow truncated Gaussian dip."""\n\nfrom sympy import exp\n\nfrom dafgen import xi'
+        "\n\nr = exp(-(xi - 1/2)**2/(2*(1/10)**2)) - exp(-(1/4)/(2*(1/10)**2))\n")
     log = []
     assert generate(shapes, tmp_path / "pkg", log=log.append) == 2
     errors = [m for m in log if m.startswith("error:")]
     assert len(errors) == 1 and "gauss.py" in errors[0] and "fallback" in errors[0]
+    assert "fallback route (end expansion)" in errors[0] and "does not reach the bar" in errors[0]
     assert not (tmp_path / "pkg").exists()
+
+
+def test_user_gaussian_goes_through_the_end_expansion_and_meets_the_bar(tmp_path):
+    """A user's σ = 0.15 Gaussian (not the library's σ = 0.2), generated into a temporary
+    package and checked against the exact erf form, which dafgen never uses."""
+    from reference import GaussianReference
+
+    shapes = tmp_path / "shapes"
+    shapes.mkdir()
+    (shapes / "gauss15.py").write_text(
+        '"""Truncated Gaussian dip, sigma = 0.15 b."""\n\nfrom sympy import exp\n\n'
+        "from dafgen import xi\n\n"
+        "r = exp(-(xi - 1/2)**2/(2*(3/20)**2)) - exp(-(1/4)/(2*(3/20)**2))\n")
+    log = []
+    assert generate(shapes, tmp_path / "gauss_pkg", log=log.append) == 0
+    assert any("end expansion" in m for m in log)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        mod = importlib.import_module("gauss_pkg.gauss15")
+        rng = np.random.default_rng(4)
+        a = 10 ** rng.uniform(-3, 4, 150)
+        z = np.concatenate([a * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 150)),
+                            1j * a, rng.uniform(0, 3, 150) + 1j * a])
+        ref = GaussianReference("0.15")
+        got = mod.phi(z)
+        for g, val in zip(z, got):
+            want, kappa = ref.phi_and_kappa(g)
+            err = abs(val - want) / abs(want) / (max(1, kappa) * EPS)
+            assert err <= 8, (g, val, want, err)
+    finally:
+        sys.path.remove(str(tmp_path))
+        for key in [k for k in sys.modules if k.startswith("gauss_pkg")]:
+            del sys.modules[key]
 
 
 def test_unexpected_derivation_failure_is_a_clean_error(tmp_path, monkeypatch):

@@ -12,7 +12,7 @@ import mpmath
 import numpy as np
 import pytest
 import sympy
-from reference import Reference
+from reference import GaussianReference, Reference
 from stress import stress_points
 
 from dafgen import daf
@@ -98,7 +98,39 @@ def test_circular_arc_fallback_meets_the_bar():
     assert worst <= BAR, f"circular_arc: {worst:.3g} at {where}"
 
 
-@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc"])
+def test_gaussian_fallback_meets_the_bar():
+    """The end-expansion route against the exact erf form (``GaussianReference``)."""
+    mod = daf("gaussian")
+    assert mod.CLOSED_FORM is None and "end expansion" in mod.METHOD
+    z = stress_points((), _radii(mod), seed=17, n=800)
+    rng = np.random.default_rng(8)
+    far = [b for b in mod.BRANCHES if b.get("route") == "end expansion"][0]
+    edges = [lo for lo, _, _ in far["legendre_bands"]] + [10.0, far["expansion_from"]]
+    for a in edges:                     # both sides of every band edge, all angles
+        th = rng.uniform(np.pi / 2, 1.5 * np.pi, 30)
+        z = np.concatenate([z, a * (1 + 1e-9) * np.exp(1j * th), a * (1 - 1e-9) * np.exp(
+            1j * th), a * 1j + rng.uniform(0, 3, 10)])
+    a = np.geomspace(2, 1e4, 40)
+    z = np.concatenate([z, -a, -a + 1e-9j * a, 1j * a, rng.uniform(0, 3, 40) + 1j * a])
+    worst, where = _worst(mod.phi(z), z, GaussianReference("0.2").phi_and_kappa)
+    assert worst <= BAR, f"gaussian: {worst:.3g} at {where}"
+
+
+def test_gaussian_reference_matches_direct_quadrature():
+    """The erf reference itself against tanh-sinh quadrature of Eq. (13)."""
+    valid = validate(read_shape("shapes/gaussian.py").expr, "gaussian")
+    f = sympy.lambdify(sympy.Symbol("xi"), valid.pieces[0].expr, "mpmath")
+    ref = GaussianReference("0.2")
+    for z in (0.5 + 0.3j, -7 + 20j, 2.5 + 60j, -40 + 1j, 1e-3j):
+        with mpmath.workdps(40):
+            g = mpmath.mpc(z)
+            n = int(abs(z) / 3) + 1
+            quad = complex(g * mpmath.quad(lambda t, g=g: mpmath.exp(g * (1 - t)) * f(t),
+                                           mpmath.linspace(0, 1, n + 1)))
+        assert abs(ref.phi_and_kappa(z)[0] - quad) <= 1e-30 + 1e-25 * abs(quad), z
+
+
+@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc", "gaussian"])
 def test_phi_api_contract(name):
     mod = daf(name)
     assert mod.phi(0) == 0 and mod.phi(0j) == 0 and mod.phi(np.zeros(3)).tolist() == [0, 0, 0]
@@ -125,7 +157,7 @@ def test_phi_api_contract(name):
     assert np.allclose(mod.phi(np.conj(z)), np.conj(mod.phi(z)), rtol=1e-14, atol=0)
 
 
-@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc"])
+@pytest.mark.parametrize("name", [*ELEMENTARY, "circular_arc", "gaussian"])
 def test_shape_and_slope(name):
     mod = daf(name)
     x = np.linspace(-0.5, 1.5, 4001)
