@@ -25,6 +25,7 @@ the bar, generation stops with an error naming the shape.
 """
 
 import functools
+import math
 
 import mpmath
 import numpy as np
@@ -70,7 +71,8 @@ def applies(valid):
 
 def _end_derivatives(f, x0, count, radius):
     """[r^(0)(x0), …, r^(count−1)(x0)] from the Cauchy integral on |ξ − x0| = radius."""
-    with mpmath.workdps(CAUCHY_DPS):
+    # 1/radius^k amplifies rounding: carry that many more digits.
+    with mpmath.workdps(CAUCHY_DPS + int(count * max(0.0, -math.log10(radius))) + 5):
         n = CAUCHY_N
         w = [mpmath.expjpi(mpmath.mpf(2 * j) / n) for j in range(n)]
         rho = mpmath.mpf(radius)
@@ -89,8 +91,11 @@ def end_derivatives(r, count, where):
     for radius in CAUCHY_RADII:
         ends = []
         for x0 in (0, 1):
-            a = _end_derivatives(f, x0, count, radius)
-            b = _end_derivatives(f, x0, count, 0.8 * radius)
+            try:
+                a = _end_derivatives(f, x0, count, radius)
+                b = _end_derivatives(f, x0, count, 0.8 * radius)
+            except (ZeroDivisionError, ValueError, OverflowError):   # a circle hits a pole
+                break
             size = max(abs(v) / scale**k for k, v in enumerate(a))
             if max(abs(u - v) / scale**k for k, (u, v) in enumerate(zip(a, b))) > 1e-25 * size:
                 break

@@ -109,9 +109,9 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print):
             except ShapeError:
                 raise
             except Exception as exc:   # never a traceback, never half-written output
+                first = (str(exc).splitlines() or ["(no message)"])[0][:200]
                 raise ShapeError(f"{rel}: could not derive this shape "
-                                 f"({type(exc).__name__}: {str(exc).splitlines()[0][:200]})"
-                                 ) from exc
+                                 f"({type(exc).__name__}: {first})") from exc
             code = built.code
             cache.put(source, rel, {"code": code})
             log(f"[{i}/{len(paths)}] {source.name}: derived in "

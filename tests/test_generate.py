@@ -227,6 +227,50 @@ def test_user_gaussian_goes_through_the_end_expansion_and_meets_the_bar(tmp_path
             del sys.modules[key]
 
 
+def test_user_shapes_with_complex_singularities_through_the_end_expansion(tmp_path):
+    """Two non-elementary user shapes analytic on [0, 1] but singular off it (a pole at
+    ξ = −1; log branch points at ξ = (1 ± √5)/2), generated into a temporary package and
+    checked against direct 40-digit quadrature of Eq. (13), split into panels, with κ
+    from the quadrature of Φ′."""
+    shapes = tmp_path / "shapes"
+    shapes.mkdir()
+    (shapes / "ratpole.py").write_text(
+        '"""Pole at -1."""\n\nfrom dafgen import xi\n\nr = xi * (1 - xi) / (1 + xi)\n')
+    (shapes / "logb.py").write_text(
+        '"""Log bump."""\n\nfrom sympy import log\n\nfrom dafgen import xi\n\n'
+        "r = log(1 + xi * (1 - xi))\n")
+    log = []
+    assert generate(shapes, tmp_path / "sing_pkg", log=log.append) == 0
+    sys.path.insert(0, str(tmp_path))
+    try:
+        # Peak-to-peak ranges by hand: max of ξ(1−ξ)/(1+ξ) is 3 − 2√2 (at ξ = √2 − 1),
+        # max of log(1 + ξ(1−ξ)) is log(5/4) (at ξ = ½); dafgen divides r by its range.
+        for name, expr in (("ratpole", xi * (1 - xi) / (1 + xi) / (3 - 2 * sympy.sqrt(2))),
+                           ("logb", sympy.log(1 + xi * (1 - xi)) / sympy.log(
+                               sympy.Rational(5, 4)))):
+            mod = importlib.import_module(f"sing_pkg.{name}")
+            f = sympy.lambdify(xi, expr, "mpmath")
+            rng = np.random.default_rng(6)
+            a = 10 ** rng.uniform(-2, 2.5, 15)      # every band and the end expansion
+            z = np.concatenate([a * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 15)),
+                                1j * a, rng.uniform(0, 3, 15) + 1j * a, -a])
+            for g, val in zip(z, mod.phi(z)):
+                with mpmath.workdps(40):
+                    gm = mpmath.mpc(g)
+                    pts = mpmath.linspace(0, 1, int(abs(g) / 4) + 2)
+                    i0 = mpmath.quad(lambda t, gm=gm, f=f: mpmath.exp(gm * (1 - t)) * f(t), pts)
+                    i1 = mpmath.quad(lambda t, gm=gm, f=f: (1 - t) * mpmath.exp(gm * (1 - t))
+                                     * f(t), pts)
+                    want = complex(gm * i0)
+                    kappa = float(abs(gm * (i0 + gm * i1) / (gm * i0)))
+                err = abs(val - want) / abs(want) / (max(1, kappa) * EPS)
+                assert err <= 8, (name, g, val, want, err)
+    finally:
+        sys.path.remove(str(tmp_path))
+        for key in [k for k in sys.modules if k.startswith("sing_pkg")]:
+            del sys.modules[key]
+
+
 def test_unexpected_derivation_failure_is_a_clean_error(tmp_path, monkeypatch):
     import dafgen.build
 
