@@ -2,7 +2,8 @@
 
 This is the pipeline of one shape, in data-flow order: read and validate the shape
 (:mod:`dafgen.validate`), derive the closed form (:mod:`dafgen.derive`) or, when there
-is none, prepare the fallback (:mod:`dafgen.fallback`), choose series disks about the
+is none, prepare a fallback (:mod:`dafgen.end_expansion` for shapes analytic at both
+ends, :mod:`dafgen.fallback` otherwise), choose series disks about the
 removable points (:mod:`dafgen.series`), and emit the code (:mod:`dafgen.printer`,
 :mod:`dafgen.render`).
 """
