@@ -31,7 +31,16 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen.fallback import BAR, EPS, NODE_SCORE, R_S_CANDIDATES, Fallback, _array, _score
+from dafgen.fallback import (
+    BAR,
+    EPS,
+    NODE_SCORE,
+    OUTER_TAIL,
+    R_S_CANDIDATES,
+    Fallback,
+    _array,
+    _score,
+)
 from dafgen.printer import number
 from dafgen.safe_expr import ShapeError
 from dafgen.series import choose_radius
@@ -345,10 +354,6 @@ def _code(bands, r_a, k_far, d0, d1):
         f"    m = ~(a < {number(r_a)})   # NaN goes here, and gives NaN",
         "    if m.any():",
         f"        out[m] = _ends(g[m], {k_far})",
-        "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
-        "    out.imag[g.imag == 0] = 0.0",
-        "    return out",
-        "", "",
-        "_outer_large = _outer",
     ]
+    out += OUTER_TAIL
     return "\n".join(out)

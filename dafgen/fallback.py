@@ -266,6 +266,16 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     return Fallback(zero=zero, code=code, method=method, meta=meta)
 
 
+# The end of every fallback ``_outer`` (both routes), and the large-Re alias.
+OUTER_TAIL = [
+    "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
+    "    out.imag[g.imag == 0] = 0.0",
+    "    return out",
+    "", "",
+    "_outer_large = _outer",
+]
+
+
 def _array(name, values):
     lines = [f"{name} = np.array(["]
     lines += [f"    {number(float(v))}," for v in values]
@@ -316,11 +326,5 @@ def _code(jac, bands, a0, a1, h0, h1):
             *(["        rays &= ~m"] if hi else []),
             f"        out[m] = _end_rays(g[m], _LAG{k}_T0, _LAG{k}_W0, _LAG{k}_T1, _LAG{k}_W1)",
         ]
-    out += [
-        "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
-        "    out.imag[g.imag == 0] = 0.0",
-        "    return out",
-        "", "",
-        "_outer_large = _outer",
-    ]
+    out += OUTER_TAIL
     return "\n".join(out)
