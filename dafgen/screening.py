@@ -60,7 +60,9 @@ cross product irregularity × vehicle × speed exists one chunk at a time). With
 ``dask=True`` the same per-chunk function (:func:`screen_chunk`) runs through
 ``dask.dataframe.map_partitions`` on a ``distributed`` cluster, on the same chunks, so the
 results are identical. Within a chunk the rows are grouped by shape and
-``vehicle.pothole`` is called once per (vehicle, shape) with arrays.
+``vehicle.pothole`` is called once per (vehicle, shape) with arrays, at unit depth on the
+distinct (width, speed) pairs only (the forces are linear in the depth:
+:func:`_event_quantities`).
 """
 
 from __future__ import annotations
@@ -663,18 +665,32 @@ def _profile_quantities(fv, profile, speed):
 
 
 def _event_quantities(fv, shape, depth, width, speed, package):
-    """Whole-event quantities of one (vehicle, shape) group, each shaped (k, S, m)."""
+    """Whole-event quantities of one (vehicle, shape) group, each shaped (k, S, m).
+
+    The forces are linear in the depth (Eq. 1 is linear and the road is −depth·r̃), so the
+    runtime is called once per DISTINCT (width, speed) pair of the group at unit depth, and
+    each row's signed extremes are its depth times those: F = depth·F₁, so max F =
+    depth·max F₁, min F = depth·min F₁ (depth > 0), event_peak = max(max F, −min F),
+    max_load = static_load − min F, min_load = static_load − max F, lift-off where
+    min_load < 0. Surveys record widths to a mm and speeds come from a few limits, so a
+    chunk of 10⁴ rows has a few thousand distinct pairs per shape."""
     from dafgen.library import daf
 
     k, S = speed.shape
-    if k * S < _MIN_CASES:
-        pad = -(-_MIN_CASES // S) - k
-        depth = np.concatenate([depth, np.repeat(depth[:1], pad, axis=0)])
-        width = np.concatenate([width, np.repeat(width[:1], pad, axis=0)])
-        speed = np.concatenate([speed, np.repeat(speed[:1], pad, axis=0)])
-    r = fv.vehicle.pothole(daf(shape, package), depth, width, speed)
-    return {"event_peak": np.asarray(r.event_peak)[:k], "max_load": np.asarray(r.max_load)[:k],
-            "min_load": np.asarray(r.min_load)[:k], "lift_off": np.asarray(r.lift_off)[:k]}
+    key = np.concatenate([np.asarray(width, float).reshape(k, 1), speed], axis=1)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    u = uniq.shape[0]
+    if u * S < _MIN_CASES:
+        uniq = np.concatenate([uniq, np.repeat(uniq[:1], -(-_MIN_CASES // S) - u, axis=0)])
+    r = fv.vehicle.pothole(daf(shape, package), 1.0, uniq[:, :1], uniq[:, 1:])
+    d = np.asarray(depth, float).reshape(k, 1, 1)
+    hi = d * np.asarray(r.max_force)[:u][inv]
+    lo = d * np.asarray(r.min_force)[:u][inv]
+    static = np.asarray(fv.static_load, float)
+    min_load = static - hi
+    return {"event_peak": np.maximum(hi, -lo), "max_load": static - lo,
+            "min_load": min_load, "lift_off": min_load < 0}
 
 
 # ============================================================================ splitting

@@ -284,6 +284,48 @@ def test_every_sampled_row_equals_vehicle_pothole(small_survey, small_fleet):
             assert np.isnan(c[f"event_peak_c{q + 1}"])
 
 
+REPEATED_SURVEY = """\
+id,depth_mm,width_mm,shape,speed_limit_kmh
+A,5,300,cosine,50
+B,40,300,cosine,50
+C,150,300,cosine,50
+D,40,300,cosine,80
+E,40,301,cosine,50
+F,150,300,half_sine,50
+"""
+
+
+def test_rows_sharing_width_and_speed_each_equal_vehicle_pothole(tmp_path, small_fleet):
+    """The runtime is called once per distinct (shape, width, speed) at unit depth and each
+    row scaled by its depth (forces are linear in the depth): rows A-C share everything but
+    the depth (C deep enough to lift the quarter-car's wheel off), D differs in the speed
+    limit, E in the width by 1 mm, F in the shape. Every case must still be
+    vehicle.pothole(...) at its own depth, lift-off included."""
+    from dafgen.library import daf
+
+    fleet = load_fleet(small_fleet)
+    survey = write(tmp_path / "rep.csv", REPEATED_SURVEY)
+    summ, cases = screen(survey, fleet, cases=True)
+    assert (summ["error"] == "").all()
+    df = pd.read_csv(survey)
+    lifted = 0
+    for k in range(len(cases)):
+        c = cases.iloc[k]
+        srow = df.iloc[c["row"] - 1]
+        fv = _vehicle(fleet, c["vehicle"])
+        r = fv.vehicle.pothole(daf(srow["shape"]), np.full(9, srow["depth_mm"] * 1e-3),
+                               srow["width_mm"] * 1e-3, c["speed"])
+        ev, mx, mn, lo = (np.asarray(x).reshape(-1, fv.n_contacts)[0]
+                          for x in (r.event_peak, r.max_load, r.min_load, r.lift_off))
+        static = fv.vehicle.static_load
+        _close(c["event_peak"], np.max(ev))
+        _close(c["max_load"], mx[int(np.argmax(mx / static))])
+        _close(c["min_load"], np.min(mn), scale=np.max(static))
+        assert bool(c["lift_off"]) == bool(np.any(lo))
+        lifted += bool(np.any(lo))
+    assert 0 < lifted < len(cases)  # the set exercises both sides of lift-off
+
+
 def test_summary_is_the_worst_case_and_the_weighted_damage(small_survey, small_fleet):
     fleet = load_fleet(small_fleet)
     summ, cases = screen(small_survey, fleet, cases=True, exponent=3.0)
