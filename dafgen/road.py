@@ -289,9 +289,12 @@ class RoadResponse(PotholeResponse):
     free-free vehicle, which sits on a uniformly raised road without extra tire force).
     """
 
-    def __init__(self, vehicle, road, speed, footprint=None):
+    def __init__(self, vehicle, road, speed, footprint=None, engine="auto"):
         from dafgen.event import WholeEvent
+        from dafgen.profile_event import ProfileEvent, profile_only
 
+        if engine not in ("auto", "general", "profile"):
+            raise ValueError(f"engine must be 'auto', 'general' or 'profile'; got {engine!r}")
         self.road = road
         self.footprint = footprint
         self.shape = None
@@ -302,15 +305,81 @@ class RoadResponse(PotholeResponse):
         self.static_load = vehicle.static_load
         self._vehicle = vehicle
         v = np.ascontiguousarray(self.speed.reshape(-1))
-        w = WholeEvent(vehicle.modal_terms(), road.engine_features(), v)
+        terms = vehicle.modal_terms()
+        feats = road.engine_features()
+        fast = profile_only(feats) and bool(np.all(terms.lam.real < 0))
+        if engine == "profile" and not fast:
+            raise ValueError("engine='profile' needs a road of profiles only and a vehicle "
+                             "whose modes all decay (Re λ < 0)")
+        if fast and engine != "general":
+            w = ProfileEvent(terms, feats, v)
+        else:
+            w = WholeEvent(terms, feats, v)
         self._cache = {"whole": w}
-        c, offset = w.after_terms()  # (N, m, p_vec): per eigenvector
-        starts = np.concatenate([[0], np.cumsum(vehicle.multiplicity)[:-1]])
-        c = np.add.reduceat(c, starts, axis=-1)  # per mode (Section 6 group sums)
-        m, p = c.shape[-2:]
-        self.complex_amplitude = c.reshape(self.batch_shape + (m, p))
-        self.after_offset = offset.reshape(self.batch_shape + (m,))
         self._t_end = w.end_time().reshape(self.batch_shape)
+
+    def _after(self):
+        if "after" not in self._cache:
+            w = self._whole()
+            c, offset = w.after_terms()  # (N, m, p_vec): per eigenvector
+            starts = np.concatenate([[0], np.cumsum(self._vehicle.multiplicity)[:-1]])
+            c = np.add.reduceat(c, starts, axis=-1)  # per mode (Section 6 group sums)
+            m, p = c.shape[-2:]
+            self._cache["after"] = (c.reshape(self.batch_shape + (m, p)),
+                                    offset.reshape(self.batch_shape + (m,)))
+        return self._cache["after"]
+
+    @property
+    def engine(self):
+        """Which engine computes the extremes: "profile" (:class:`dafgen.profile_event.
+        ProfileEvent`, every feature a profile) or "general" (:class:`dafgen.event.
+        WholeEvent`)."""
+        from dafgen.profile_event import ProfileEvent
+
+        return "profile" if isinstance(self._whole(), ProfileEvent) else "general"
+
+    @property
+    def complex_amplitude(self):
+        """c [N] (batch + (m, p)): F(T_end + τ) = after_offset + Re Σ_j c_j e^{λ_j τ}."""
+        return self._after()[0]
+
+    @property
+    def after_offset(self):
+        """Static force change [N] at the road's final level (batch + (m,))."""
+        return self._after()[1]
+
+    def _event(self):
+        from dafgen.profile_event import ProfileEvent
+
+        w = self._whole()
+        if not isinstance(w, ProfileEvent):
+            return super()._event()
+        if "event" not in self._cache:
+            # the same combination as PotholeResponse._event (window extremes, then the
+            # after-T_end harmonics); the general engine's sample-count guard does not apply
+            # (the march's memory is bounded by chunking over speeds)
+            from dafgen.response import _signed_extremes_any
+
+            ext = w.extremes()
+            c, off = w.after_terms()
+            N, m, p = c.shape
+            fmax, tmax, fmin, tmin = _signed_extremes_any(c.reshape(-1, p), w.terms.lam,
+                                                          off.reshape(-1))
+            t_end = w.end_time()[:, None]
+            after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
+                         min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
+            r = {}
+            for name, better in (("max", np.greater), ("min", np.less)):
+                win, win_t = ext["window_" + name], ext["window_" + name + "_t"]
+                use_after = better(after[name], win)
+                r[name] = np.where(use_after, after[name], win)
+                r[name + "_t"] = np.where(use_after, after[name + "_t"], win_t)
+                r[name + "_on"] = np.where(use_after, -1, ext["window_" + name + "_on"])
+                r[name + "_after"] = use_after
+                r["passage_" + name] = ext["passage_" + name]
+                r["passage_" + name + "_t"] = ext["passage_" + name + "_t"]
+            self._cache["event"] = r
+        return self._cache["event"]
 
     @property
     def passage_time(self):
@@ -341,7 +410,7 @@ class RoadResponse(PotholeResponse):
         return self._cache["whole"]
 
 
-def traverse(vehicle, road, speed, footprint=None):
+def traverse(vehicle, road, speed, footprint=None, engine="auto"):
     """Whole-event tire forces of ``vehicle`` over ``road`` at ``speed`` [m/s] (any shape).
 
     ``road``: a :class:`Road` or a :class:`~dafgen.profile.Profile` (then a road of that one
@@ -366,4 +435,4 @@ def traverse(vehicle, road, speed, footprint=None):
                          f"{type(road).__name__}")
     if footprint is not None:
         road = road.with_footprint(footprint)
-    return RoadResponse(vehicle, road, speed, footprint=footprint)
+    return RoadResponse(vehicle, road, speed, footprint=footprint, engine=engine)

@@ -1,0 +1,130 @@
+"""The profile-only engine (dafgen.profile_event.ProfileEvent) against the general whole-event
+engine (dafgen.event.WholeEvent, itself verified against DOP853 integration in
+tests/test_event.py and tests/test_road.py) and against dense sampling of an independent
+time integration of Eq. (1).
+
+F is Eq. (2), positive when the tire unloads; times from t = 0 when the first contact is at
+road position 0. The extremes of both engines are suprema found to ~1e-13; the bar here is
+1e-9 relative (the issue's acceptance), times to 1e-7·T_end.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dafgen import models
+from dafgen.profile import Profile
+from dafgen.road import Road, traverse
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_road import _solve_piecewise, profile_parts  # noqa: E402
+
+
+def random_profile(rng, n, length, depth, end=0.0, uniform=True):
+    if uniform:
+        x = np.linspace(0.0, length, n + 1)
+    else:
+        x = np.sort(np.concatenate([[0.0, length], rng.uniform(0.0, length, n - 1)]))
+    bowl = -depth * np.sin(np.pi * x / length) ** 2 * (1 + 0.3 * rng.normal(size=x.size))
+    z = bowl + end * x / length + rng.normal(0, 2e-4, x.size)
+    z[0] = 0.0
+    return Profile.from_samples(x, z)
+
+
+def compare(vehicle, road, v, footprint=None, bar=1e-9):
+    gen = traverse(vehicle, road, v, footprint=footprint, engine="general")
+    fast = traverse(vehicle, road, v, footprint=footprint)
+    assert fast.engine == "profile" and gen.engine == "general"
+    eg, ef = gen._event(), fast._event()
+    scale = np.max(np.abs(gen.event_peak))
+    worst = 0.0
+    for key in ("max", "min", "passage_max", "passage_min"):
+        a, b = eg[key], ef[key]
+        err = np.max(np.abs(a - b)) / scale
+        worst = max(worst, err)
+        assert err <= bar, (key, err)
+    t_end = np.asarray(gen.passage_time).reshape(-1, 1)
+    for key in ("max", "min"):
+        # a smooth maximum's location is fixed only to √(value tolerance): with values to
+        # ~1e-13, times to ~1e-9 s (measured ≤ 2e-10 s); the bar is 1e-7·T_end
+        dt = np.abs(eg[key + "_t"] - ef[key + "_t"])
+        finite = np.isfinite(eg[key + "_t"])
+        assert np.all(dt[finite] <= 1e-7 * np.broadcast_to(t_end, dt.shape)[finite]), \
+            (key, np.max(dt[finite]))
+        assert np.array_equal(eg[key + "_after"], ef[key + "_after"])
+        assert np.array_equal(eg[key + "_on"], ef[key + "_on"]), key
+    assert np.allclose(fast.complex_amplitude, gen.complex_amplitude, rtol=0,
+                       atol=1e-11 * np.max(np.abs(gen.complex_amplitude)))
+    assert np.allclose(fast.after_offset, gen.after_offset, rtol=0, atol=1e-11 * scale)
+    assert np.allclose(fast.total_peak, gen.total_peak, rtol=1e-9)
+    assert np.array_equal(fast.lift_off, gen.lift_off)
+    assert list(fast.event_peak_where.ravel()) == list(gen.event_peak_where.ravel())
+    return fast, gen, worst
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("vehicle", ["quarter_car", "half_car"])
+def test_same_as_the_general_engine_on_random_profiles(seed, vehicle):
+    rng = np.random.default_rng(seed)
+    veh = getattr(models, vehicle)()
+    prof = random_profile(rng, int(rng.integers(30, 150)), float(rng.uniform(0.3, 2.5)),
+                          float(rng.uniform(0.005, 0.04)), end=float(rng.normal(0, 0.005)),
+                          uniform=bool(seed % 2))
+    v = np.sort(rng.uniform(2.0, 40.0, 6))
+    compare(veh, prof, v)
+
+
+@pytest.mark.parametrize("L", [0.1, 0.25])
+def test_same_as_the_general_engine_with_a_footprint(L):
+    rng = np.random.default_rng(11)
+    prof = random_profile(rng, 80, 1.2, 0.02)
+    v = np.array([3.0, 7.0, 10.0, 20.0, 33.0])
+    compare(models.half_car(), prof, v, footprint=L)
+    compare(models.quarter_car(), prof, v, footprint=L)
+
+
+def test_same_as_the_general_engine_on_a_road_of_profiles():
+    """Two profiles with a free stretch between them (and a raised level after the first),
+    half-car (two contacts), speeds batched in a 2-D array."""
+    rng = np.random.default_rng(12)
+    a = random_profile(rng, 50, 0.8, 0.02, end=0.01)
+    b = random_profile(rng, 70, 1.1, 0.015, uniform=False)
+    road = Road([(1.0, a), (7.5, b)])
+    v = np.array([[4.0, 9.0], [17.0, 31.0]])
+    fast, gen, _ = compare(models.half_car(), road, v)
+    assert fast.event_peak.shape == (2, 2, 2)
+
+
+def test_peak_against_dense_independent_integration():
+    """The fast engine's event peak is the supremum of an independent DOP853 integration
+    sampled densely (both one-sided limits at every slope jump; quarter-car with tire
+    damping, so F jumps there): ≥ the samples' max and within the sampling error above."""
+    rng = np.random.default_rng(13)
+    prof = random_profile(rng, 40, 0.8, 0.02)
+    qc = models.quarter_car()
+    v = 9.0
+    res = traverse(qc, prof, v)
+    assert res.engine == "profile"
+    jumps = prof.x / v
+    t = np.unique(np.concatenate([np.linspace(0, float(res.passage_time) + 0.5, 6001),
+                                  jumps, jumps[1:] - 1e-12]))
+    ref = _solve_piecewise(qc, [profile_parts(0.0, prof)], v, t)
+    peak = float(res.event_peak[0])
+    assert np.max(np.abs(ref)) * (1 - 1e-9) <= peak <= np.max(np.abs(ref)) * (1 + 1e-4)
+    top = float(res.max_force[0])
+    bot = float(res.min_force[0])
+    assert top >= np.max(ref) * (1 - 1e-9) and bot <= np.min(ref) * (1 - 1e-9) + 1e-9
+
+
+def test_engine_choice_and_refusals():
+    qc = models.quarter_car()
+    prof = Profile.from_samples([0.0, 0.5, 1.0], [0.0, -0.01, 0.0])
+    assert traverse(qc, prof, 10.0).engine == "profile"
+    road = Road([(0.0, "cosine", 0.01, 0.5)])
+    assert traverse(qc, road, 10.0).engine == "general"
+    with pytest.raises(ValueError, match="engine='profile' needs a road of profiles only"):
+        traverse(qc, road, 10.0, engine="profile")
+    with pytest.raises(ValueError, match="engine must be 'auto', 'general' or 'profile'"):
+        traverse(qc, prof, 10.0, engine="fast")
