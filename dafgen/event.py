@@ -57,6 +57,13 @@ _PER_PERIOD = 8  # samples per period of the fastest mode (on a feature)
 _MIN_ON = 8  # samples on a segment where a contact is on a feature
 _EDGE = 1e-15  # slope is evaluated this far inside a piece (one-sided limits)
 _ROOT_STEPS = 40
+# Gauss–Legendre rule on [0, 1] for the increments of the marched Φ (see _phi_march)
+_GL_M = 8
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_M)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+_GL_1X = 1.0 - _GL_X
+_MARCH_TOL = 1e-12  # marched Φ against phi_partial at a segment's middle and end
 _NEED = ("phi", "phi_partial", "shape", "slope")
 
 
@@ -134,8 +141,12 @@ class WholeEvent:
                     "(C_int ≠ 0): with a point contact C_int·ṙ, and so the force, is unbounded "
                     "there; use a shape with finite slopes or a vehicle without tire damping")
             damped = [bool(np.any(terms.C_int[:, i] != 0)) for i in range(terms.l.size)]
+            # Φ may be marched along a segment (_phi_march) where the shape is smooth inside
+            # every piece up to its ends: not for a profile (its own cheap Φ) nor for a shape
+            # whose slope is unbounded at a breakpoint (√ at the ends of the circular arc)
+            march = not hasattr(mod, "phi_nodes") and bool(np.all(np.isfinite(edge_slopes)))
             self.features.append(dict(x0=x0, a=a, b=b, mod=mod, gamma=gamma, E=E, phi1=phi1,
-                                      amp_after=amp_after, damped=damped,
+                                      amp_after=amp_after, damped=damped, march=march,
                                       bp=np.asarray(mod.BREAKPOINTS, dtype=float)))
         self.N = N
         # every feature a profile (linear or quadratic pieces): extremes may be bounded per
@@ -224,15 +235,29 @@ class WholeEvent:
             rows = phi["rows"]
             Phi_all = phi["Phi"][np.concatenate(
                 [phi["map"][rows[k], i] for i, k, _, _, _ in on_parts])]
+        elif phi is not None and "seg" in phi and f["march"]:
+            # samples uniform in t on whole segments (the sampling pass): march Φ along them
+            Phi_all = np.concatenate(
+                [_phi_march(mod, f["gamma"], c[k], s_on, phi["j"][k], f["phi1"])
+                 for i, k, s_on, _, _ in on_parts])
+        elif phi is not None and "base" in phi and f["march"]:
+            # refinement iterates: Φ carried from the kept Φ of a sample within one step
+            parts = []
+            for i, k, s_on, lo, hi in on_parts:
+                brow = phi["map"][phi["base"][k], i]
+                tb = phi["base_t"][k]
+                s0 = np.clip((v[k] * tb - (x0[k] + T.l[i])) / b[k], lo, hi)
+                parts.append(_phi_near(mod, f["gamma"][c[k]], phi["Phi"][brow], s0, s_on))
+            Phi_all = np.concatenate(parts)
         else:
             Phi_all = _phi_shared(mod, f["gamma"], c[ks], s_all, len(on_parts) > 1)
-            if phi is not None and phi.get("keep"):
-                pmap = np.full((t.shape[0], T.l.size), -1)
-                pos = 0
-                for i, k, _, _, _ in on_parts:
-                    pmap[k, i] = np.arange(pos, pos + k.size)
-                    pos += k.size
-                phi["Phi"], phi["map"] = Phi_all, pmap
+        if phi is not None and phi.get("keep") and "Phi" not in phi:
+            pmap = np.full((t.shape[0], T.l.size), -1)
+            pos = 0
+            for i, k, _, _, _ in on_parts:
+                pmap[k, i] = np.arange(pos, pos + k.size)
+                pos += k.size
+            phi["Phi"], phi["map"] = Phi_all, pmap
         r_all = np.asarray(mod.shape(s_all), dtype=float)
         pos = 0
         for i, k, s_on, lo, hi in on_parts:
@@ -458,15 +483,20 @@ class WholeEvent:
         scale = np.maximum(evc[:, -1:], 1e-300)
         keep = L > 1e-14 * scale
         # free segments (no contact on a feature): a harmonic sum, searched by harmonics
+        # after the on-segments, with their extremes as floors (only a better value counts)
         free = keep & (on_idx < 0)
-        if np.any(free):
-            self._free_segments(cc[free], ta[free], L[free], out)
         cnt = np.where(keep & ~free, np.maximum(np.ceil(L / h).astype(int) + 1, _MIN_ON), 0)
         if self._linear and np.any(cnt):
             cnt = np.where(self._can_beat(cc, ta, L, mid, cnt > 0), cnt, 0)
+        if cnt.sum():
+            self._on_segments(cnt, cc, ta, L, mid, on_idx, h, out)
+        if np.any(free):
+            self._free_segments(cc[free], ta[free], L[free], out)
+
+    def _on_segments(self, cnt, cc, ta, L, mid, on_idx, h, out):
+        """Window and passage extremes on the segments with a contact on a feature: sampled
+        (cnt samples per segment, 0 = skipped), candidates refined."""
         cnt_f = cnt.ravel()
-        if cnt_f.sum() == 0:
-            return
         seg_case = cc.ravel()
         seg_ta, seg_L, seg_mid = ta.ravel(), L.ravel(), mid.ravel()
         seg_on = on_idx.ravel()
@@ -484,7 +514,7 @@ class WholeEvent:
         t_ref = seg_mid[seg_of]
         # F at every sample; Φ kept, so that F′ at the few samples next to a candidate
         # costs no further Φ evaluation
-        phis = [dict(keep=True) for _ in self.features]
+        phis = [dict(keep=True, seg=seg_of, j=j) for _ in self.features]
         F = self._evaluate(c, t, t_ref, phis=phis)  # (S, m)
         first = j == 0
         last = j == n1
@@ -524,7 +554,8 @@ class WholeEvent:
             ok = ~(first[rows] & last[rows])
             il, ir, io = il[ok], ir[ok], cols[ok]
             t_val, val = self._refine(c[il], t[il], t[ir], t_ref[il], io, sign, h,
-                                      A[il, io], A[ir, io], dA(il, io), dA(ir, io))
+                                      A[il, io], A[ir, io], dA(il, io), dA(ir, io),
+                                      base=il, phis=phis)
             # candidate set: all samples (A) and refined points
             all_case = np.concatenate([c[rows], c[il]])
             all_o = np.concatenate([cols, io])
@@ -585,8 +616,11 @@ class WholeEvent:
 
         c, off = self.after_terms(case, ta)
         n, m, p = c.shape
-        fmax, tmax, fmin, tmin = signed_extremes(c.reshape(-1, p), self.terms.lam,
-                                                 off.reshape(-1), np.repeat(L, m))
+        # the window extremes found so far are floors: only a better value must be exact
+        fmax, tmax, fmin, tmin = signed_extremes(
+            c.reshape(-1, p), self.terms.lam, off.reshape(-1), np.repeat(L, m),
+            floor_hi=out["window_max"][case].reshape(-1),
+            floor_lo=out["window_min"][case].reshape(-1))
         cs = np.repeat(case, m)
         os_ = np.tile(np.arange(m), n)
         t0 = np.repeat(ta, m)
@@ -610,7 +644,7 @@ class WholeEvent:
         if on is not None:
             out[key + "_on"][case[pick], o[pick]] = on[pick]
 
-    def _refine(self, c, ta, tb, t_ref, o, sign, h, fa, fb, ga, gb):
+    def _refine(self, c, ta, tb, t_ref, o, sign, h, fa, fb, ga, gb, base=None, phis=None):
         """Maximize sign·F_o on [ta, tb] given the sampled sign·F_o (fa, fb) and sign·F_o′
         (ga, gb) at the ends: the root of sign·F_o′ if it changes sign from + to −, else
         ``ta`` (value fa).
@@ -627,6 +661,7 @@ class WholeEvent:
         if n == 0:
             return np.zeros(0), np.zeros(0)
         x = ta.copy()
+        t_base = ta  # the left sample of every bracket (its Φ is kept)
         val = np.asarray(fa, dtype=float).copy()
         act = np.flatnonzero((ga > 0) & (gb < 0))
         a, b = ta[act], tb[act]
@@ -650,7 +685,11 @@ class WholeEvent:
                     sec = xc - gx * (xc - x0_) / den
                 inside = np.isfinite(sec) & (sec > a) & (sec < b)
                 xn = np.where(inside, sec, herm)
-            Fv, dFv = self._evaluate(c[act], xn, t_ref[act], deriv=True)
+            near = None
+            if phis is not None:  # Φ from the kept Φ of the bracket's left sample
+                near = [dict(base=base[act], base_t=t_base[act], Phi=ph["Phi"], map=ph["map"])
+                        for ph in phis]
+            Fv, dFv = self._evaluate(c[act], xn, t_ref[act], deriv=True, phis=near)
             sel = np.arange(act.size)
             fx = sign * Fv[sel, o[act]]
             gn = sign * dFv[sel, o[act]]
@@ -714,6 +753,90 @@ def _phi_shared(mod, gamma, case, s, share):
     delta = ss - s[rep][g]
     corr = Phi_r[g] + (delta[:, None] * gamma[cs]) * (Phi_r[g] + r_r[g][:, None])
     out[order] = corr
+    return out
+
+
+def _phi_exact(mod, gamma_c, s, phi1_c):
+    """Φ(γ, s) (n, p) by ``phi_partial``, except Φ(γ, 0) = 0 and Φ(γ, 1) = Φ(γ) (``phi``, the
+    values ``phi1_c`` already computed; the generated modules guarantee both identities)."""
+    out = np.zeros((s.size, gamma_c.shape[1]), dtype=complex)
+    one = s == 1.0
+    out[one] = phi1_c[one]
+    rest = np.flatnonzero((s != 0.0) & ~one)
+    if rest.size:
+        out[rest] = mod.phi_partial(gamma_c[rest], s[rest][:, None])
+    return out
+
+
+def _phi_march(mod, gamma, case, s, j, phi1):
+    """Φ(γ_case, s) (n, p) on whole segments of uniform samples (j = 0 … n1 in each, in
+    order, segment after segment; s clipped to the segment's piece of the shape), marched:
+
+        Φ(γ, s + δ) = e^{γδ} Φ(γ, s) + γδ ∫₀¹ e^{γδ(1−x)} r̃(s + δx) dx,
+
+    the integral by the _GL_M-point Gauss–Legendre rule (nodes strictly inside the step, so
+    only the piece's own smooth values are used). The first sample takes ``phi_partial``;
+    |e^{γδ}| ≤ 1 (Re γ ≤ 0), so the error of each increment is carried, not amplified. The
+    sampling step has |λ|h ≤ 2π/8 for the fastest mode and δ ≤ 1/7 of the width, where the
+    8-point rule's remainder ((8!)⁴/(17·(16!)³)·(|γδ| + δ·ρ)^{16}, ρ the shape's rate of
+    variation) is far below rounding for the library shapes. This is CHECKED on every
+    segment: the marched values at its middle and last sample are compared with
+    ``phi_partial`` there and must agree to _MARCH_TOL of the segment's largest |Φ| (per
+    mode); a segment that fails is evaluated by ``phi_partial`` at every sample. The middle
+    and last samples keep the ``phi_partial`` values."""
+    n = s.size
+    gamma_c = gamma[case]
+    starts = np.flatnonzero(j == 0)
+    ends = np.r_[starts[1:], n] - 1
+    n1 = ends - starts
+    if n < 8 or np.any(n1 < 4):  # (a sampling pass has at least 8 samples per segment)
+        return np.asarray(mod.phi_partial(gamma_c, s[:, None]), dtype=complex)
+    mids = starts + n1 // 2
+    G = starts.size
+    exact_at = np.concatenate([starts, mids, ends])
+    Pex = _phi_exact(mod, gamma_c[exact_at], s[exact_at], phi1[case[exact_at]])
+    P0, Pmid, Pend = Pex[:G], Pex[G:2 * G], Pex[2 * G:]
+    s0 = s[starts]
+    delta = (s[ends] - s0) / n1
+    gam = gamma_c[starts]  # (G, p)
+    gd = gam * delta[:, None]
+    E = np.exp(gd)
+    W = gd[:, :, None] * _GL_W * np.exp(gd[:, :, None] * _GL_1X)  # (G, p, M)
+    grp = np.repeat(np.arange(G), n1 + 1)
+    nodes = s0[grp, None] + (j - 1.0)[:, None] * delta[grp, None] + _GL_X * delta[grp, None]
+    R = np.asarray(mod.shape(nodes), dtype=float)  # row of sample j: the step j−1 → j
+    order = np.argsort(-n1, kind="stable")
+    st, n1s, Es, Ws = starts[order], n1[order], E[order], W[order]
+    out = np.empty((n, gam.shape[1]), dtype=complex)
+    cur = P0[order]
+    out[st] = cur
+    neg = -n1s
+    for jj in range(1, int(n1s[0]) + 1):
+        na = int(np.searchsorted(neg, -jj, side="right"))
+        idx = st[:na] + jj
+        cur = Es[:na] * cur[:na] + np.einsum("am,apm->ap", R[idx], Ws[:na])
+        out[idx] = cur
+    scale = np.maximum.reduceat(np.abs(out), starts, axis=0)
+    scale = np.maximum(scale, np.maximum(np.abs(Pmid), np.abs(Pend)))
+    err = np.maximum(np.abs(out[mids] - Pmid), np.abs(out[ends] - Pend))
+    bad = np.flatnonzero(np.any(err > _MARCH_TOL * scale, axis=1))
+    out[mids] = Pmid
+    out[ends] = Pend
+    if bad.size:
+        rows = np.concatenate([np.arange(starts[g], ends[g] + 1) for g in bad])
+        out[rows] = mod.phi_partial(gamma_c[rows], s[rows][:, None])
+    return out
+
+
+def _phi_near(mod, gamma_c, Phi0, s0, s):
+    """Φ(γ, s) (n, p) from Φ0 = Φ(γ, s0) at a point s0 within one sampling step of s (the
+    same piece of the shape): Φ(s) = e^{γd}Φ0 + γd ∫₀¹ e^{γd(1−x)} r̃(s0 + dx) dx, d = s − s0,
+    by the Gauss–Legendre rule of _phi_march on a sub-interval of a step it was checked on."""
+    d = s - s0
+    gd = gamma_c * d[:, None]
+    R = np.asarray(mod.shape(s0[:, None] + d[:, None] * _GL_X), dtype=float) * _GL_W
+    out = np.exp(gd) * Phi0
+    out += gd * np.einsum("nm,npm->np", R, np.exp(gd[:, :, None] * _GL_1X))
     return out
 
 

@@ -34,10 +34,19 @@ _NEWTON_STEPS = 8
 _DROP = 1e-3
 
 
-def signed_extremes(c, lam, offset=None, tau_max=None, chunk=2048):
+def signed_extremes(c, lam, offset=None, tau_max=None, chunk=2048, floor_hi=None,
+                    floor_lo=None):
     """sup and inf over 0 ≤ τ ≤ tau_max of F(τ) = offset + Re Σ_j c_j e^{λ_j τ}, per row of
     c (N, p). ``tau_max`` (N,) [s] defaults to inf; the end τ = tau_max counts (its value is
     the left limit there).
+
+    ``floor_hi``, ``floor_lo`` (N,) [N], optional: values the caller already holds for these
+    extremes (e.g. from another stretch of the same force). The search then only has to be
+    exact where the sup exceeds floor_hi (the inf is below floor_lo): it stops as soon as
+    the envelope bound proves that nothing beyond the floors is left. Every returned value
+    is a value of F at the returned time (never beyond the true sup/inf), and it IS the sup
+    (inf) wherever that exceeds floor_hi (is below floor_lo); elsewhere it may fall short of
+    it, so the caller must take the better of it and its floor.
 
     Returns (fmax, tmax, fmin, tmin): values [N] and times τ [s] (inf for the limit).
     """
@@ -52,10 +61,14 @@ def signed_extremes(c, lam, offset=None, tau_max=None, chunk=2048):
         np.asarray(offset, dtype=float), (N,)).copy()
     tmx = np.full(N, np.inf) if tau_max is None else np.broadcast_to(
         np.asarray(tau_max, dtype=float), (N,)).copy()
+    flo_hi = np.full(N, -np.inf) if floor_hi is None else np.broadcast_to(
+        np.asarray(floor_hi, dtype=float), (N,))
+    flo_lo = np.full(N, np.inf) if floor_lo is None else np.broadcast_to(
+        np.asarray(floor_lo, dtype=float), (N,))
     out = [np.empty(N) for _ in range(4)]
     for s in range(0, N, chunk):
         sl = slice(s, min(N, s + chunk))
-        for k, v in enumerate(_chunk(c[sl], lam, off[sl], tmx[sl])):
+        for k, v in enumerate(_chunk(c[sl], lam, off[sl], tmx[sl], flo_hi[sl], flo_lo[sl])):
             out[k][sl] = v
     return tuple(out)
 
@@ -69,7 +82,7 @@ def _values(cr, ci, lam, t, order=0):
     return np.sum(cr * E.real - ci * E.imag, axis=1)
 
 
-def _chunk(c, lam, off, tmx):
+def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
     n, p = c.shape
     order = np.argsort(-np.abs(lam))  # fastest first
     lam_o = lam[order]
@@ -83,7 +96,12 @@ def _chunk(c, lam, off, tmx):
     F_end = off + _values(c_o.real, c_o.imag, lam_o, t_end)
     best_hi = np.where(finite_end, np.maximum(F0, F_end), F0)
     best_lo = np.where(finite_end, np.minimum(F0, F_end), F0)
-    active = np.arange(n)
+    # the caller's floors: only extremes beyond them must be found (signed_extremes)
+    np.maximum(best_hi, np.nan_to_num(floor_hi, nan=-np.inf), out=best_hi)
+    np.minimum(best_lo, np.nan_to_num(floor_lo, nan=np.inf), out=best_lo)
+    # rows whose envelope bound cannot beat the floors (or F(0), F(end)) need no sampling
+    env0 = np.sum(absc, axis=1)
+    active = np.flatnonzero(~((off + env0 <= best_hi) & (off - env0 >= best_lo)))
     first = 0  # index of the fastest mode still sampled
     t0 = 0.0
     curv_all = absc * mag ** 2

@@ -371,8 +371,11 @@ class PotholeResponse:
                     "bound) are available") from None
             c, off = w.after_terms()
             N, m, p = c.shape
-            fmax, tmax, fmin, tmin = _signed_extremes_any(c.reshape(-1, p), w.terms.lam,
-                                                          off.reshape(-1))
+            # the window's extremes are floors: after T_p only a better value must be exact
+            # (elsewhere the window's value is taken below)
+            fmax, tmax, fmin, tmin = _signed_extremes_any(
+                c.reshape(-1, p), w.terms.lam, off.reshape(-1),
+                floor_hi=ext["window_max"].reshape(-1), floor_lo=ext["window_min"].reshape(-1))
             t_end = w.end_time()[:, None]
             after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
                          min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
@@ -510,7 +513,7 @@ class PotholeResponse:
         return self.max_load / self._static()
 
 
-def _signed_extremes_any(c, lam, offset=None):
+def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
     """signed_extremes, extended to undamped (Re λ = 0) modes over the infinite horizon.
 
     With an undamped mode the sum never decays, so its sup over t ≥ 0 is taken as the
@@ -523,7 +526,7 @@ def _signed_extremes_any(c, lam, offset=None):
     N, p = c.shape
     off = np.zeros(N) if offset is None else np.asarray(offset, dtype=float).reshape(N)
     if np.all(lam.real < 0):
-        return signed_extremes(c, lam, off)
+        return signed_extremes(c, lam, off, floor_hi=floor_hi, floor_lo=floor_lo)
     if p == 1:
         pk, tk = harmonic_peak(c, lam)
         pk, tk = pk.reshape(N), tk.reshape(N)

@@ -114,7 +114,10 @@ def test_pruned_profile_search_against_dense_force(vname, n, speeds, footprint):
     z = np.cumsum(rng.normal(0.0, 1e-3, n))
     z[n // 2:n // 2 + 8] -= 0.03  # a pothole in the rough road
     prof = Profile.from_samples(x, z)
-    res = traverse(veh, prof, np.array(speeds), footprint=footprint)
+    try:  # the general engine (roads of profiles only may take dafgen.profile_event)
+        res = traverse(veh, prof, np.array(speeds), footprint=footprint, engine="general")
+    except TypeError:
+        res = traverse(veh, prof, np.array(speeds), footprint=footprint)
     w = res._whole()
     assert w._linear
     ext = w.extremes()
