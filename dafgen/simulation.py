@@ -144,11 +144,16 @@ def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_
     ev_force = np.zeros((t_event.size, m))
 
     def record(ts, X, on, past, lo, hi):
-        """Eq. (2) at times ts from states X (2n, len(ts)) on one segment."""
-        for k, tk in enumerate(ts):
-            r, rdot = road(tk, on, past, lo, hi)
-            z, zd = X[:n, k], X[n:, k]
-            yield Ki @ (S @ z - r) + Ci @ (S @ zd - rdot)
+        """Eq. (2) at times ts from states X (2n, len(ts)) on one segment → (len(ts), m)."""
+        ts = np.asarray(ts, dtype=float)
+        xi = (v * ts[:, None] - l_pos[None, :]) / b  # (T, m)
+        xs = np.clip(xi, lo, hi)
+        xd = np.clip(xi, lo + _EDGE, hi - _EDGE)
+        r = np.where(on, -depth * np.asarray(mod.shape(xs), dtype=float),
+                     np.where(past, -depth * end_level, 0.0))
+        rdot = np.where(on, -depth * (v / b) * np.asarray(mod.slope(xd), dtype=float), 0.0)
+        z, zd = X[:n].T, X[n:].T  # (T, n)
+        return (z @ S.T - r) @ Ki.T + (zd @ S.T - rdot) @ Ci.T
 
     y = np.zeros(2 * n)
     for ta, tb in zip(edges[:-1], edges[1:], strict=True):
@@ -169,7 +174,7 @@ def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_
         if sel.size:
             X = sol.sol(t_event[sel])
             X[:, t_event[sel] == ta] = sol.y[:, :1]
-            ev_force[sel] = np.array(list(record(t_event[sel], X, on, past, lo, hi)))
+            ev_force[sel] = record(t_event[sel], X, on, past, lo, hi)
     late = np.flatnonzero(t_event >= T_p)
     if late.size:
         past = np.ones(m, bool)
@@ -184,7 +189,7 @@ def simulate(vehicle, shape, depth, width, speed, t_after=1.0, n_points=2001, t_
             X = sol.y[:, inv]
         else:
             X = np.repeat(y[:, None], tl.size, axis=1)
-        ev_force[late] = np.array(list(record(tl, X, on, past, 0.0, 1.0)))
+        ev_force[late] = record(tl, X, on, past, 0.0, 1.0)
 
     if t_eval is None:
         t_eval = np.linspace(0.0, t_after, n_points)
