@@ -635,6 +635,11 @@ depend on the batch by a few ulp at most: measured ≤ 8.8e-16 relative against 
 exactly.)"""
 
 
+CONNECT_TIMEOUT = 30.0
+"""Seconds to wait for the scheduler given with ``scheduler=`` / ``--scheduler`` before the
+clear "cannot connect" error."""
+
+
 PROFILE_SUFFIXES = (".csv", ".erd", ".txt")
 """A shape cell ending in one of these names a measured profile file (dafgen.Profile.read:
 CSV x, z or ERD), relative to the survey's folder; its forces come from
@@ -850,7 +855,7 @@ def _iter_dask_inner(src, parts, spec, scheduler, n_workers, dd, Client, LocalCl
         client = Client(cluster)
     else:
         try:
-            client = Client(scheduler, timeout=30)
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
             raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     try:
