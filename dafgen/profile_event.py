@@ -231,8 +231,9 @@ class ProfileEvent:
             ne = self._X.size
             per_speed = 16 * p * (ne + 2 * self._steps.size)
             chunk = max(1, min(N, int(_CHUNK_BYTES // per_speed)))
-            for s0 in range(0, N, chunk):
-                self._chunk(np.arange(s0, min(N, s0 + chunk)), out)
+            with _one_blas_thread():
+                for s0 in range(0, N, chunk):
+                    self._chunk(np.arange(s0, min(N, s0 + chunk)), out)
             for k in ("passage_max", "passage_min"):
                 bad = ~np.isfinite(out[k])
                 out[k][bad] = np.nan
@@ -253,6 +254,35 @@ class ProfileEvent:
         P3 = Dt * Dt * _z_phi3(z, zp2) / lam if self._quad else None
         return E, P1, P2, P3
 
+    def _weights(self, v, P1, P2, P3):
+        """Forcing weights (R, Nc·p·2) float per distinct step: f_n = coefs[n] @ W."""
+        T = self.terms
+        m = T.l.size
+        vv = v[:, None]
+        out = []
+        for d in range(P1.shape[0]):
+            rows = [T.d1[:, i] * P1[d] for i in range(m)]
+            rows += [vv * (T.d2[:, i] * P1[d] + T.d1[:, i] * P2[d]) for i in range(m)]
+            if self._quad:
+                rows += [vv * vv * (2.0 * T.d2[:, i] * P2[d] + T.d1[:, i] * P3[d])
+                         for i in range(m)]
+            W = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
+            out.append(W.view(float).reshape(len(rows), -1))
+        return out
+
+    def _curv_weights(self, v):
+        """V (R, Nc·p·2) float: w = λ²q + coefs[n] @ V is q″(0) + 2u2/λ on interval n."""
+        T = self.terms
+        lam = T.lam
+        m, p = T.l.size, lam.size
+        vv = v[:, None]
+        rows = [np.broadcast_to(lam * T.d1[:, i], (v.size, p)) for i in range(m)]
+        rows += [vv * (lam * T.d2[:, i] + T.d1[:, i]) for i in range(m)]
+        if self._quad:
+            rows += [vv * vv * (2.0 * T.d2[:, i] + 2.0 * T.d1[:, i] / lam) for i in range(m)]
+        V = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
+        return V.view(float).reshape(len(rows), -1)
+
     def _chunk(self, cases, out):
         T = self.terms
         lam = T.lam
@@ -263,151 +293,173 @@ class ProfileEvent:
         n = A.shape[0]
         quad = self._quad
         E, P1, P2, P3 = self._step_tables(v)
-        vv = v[:, None]
-        # forcing of every interval: Q[n + 1] starts as f_n
-        Q = np.empty((n + 1, Nc, p), dtype=complex)
-        Q[0] = 0.0
+        a_fac = 1.0 + E  # e^{λΔ} per distinct step (nd, Nc, p)
+        Wf = self._weights(v, P1, P2, P3)
+        Vf = self._curv_weights(v)
         coefs = np.concatenate([A, B, C], axis=1) if quad else np.concatenate([A, B], axis=1)
-        groups = self._groups if self._groups is not None else \
-            [np.flatnonzero(self._step_of == d) for d in range(self._steps.size)]
-        for d, idx in enumerate(groups):
-            if idx.size == 0:
-                continue
-            rows = []
-            for i in range(m):
-                rows.append(T.d1[:, i] * P1[d])
-            for i in range(m):
-                rows.append(vv * (T.d2[:, i] * P1[d] + T.d1[:, i] * P2[d]))
-            if quad:
-                for i in range(m):
-                    rows.append(vv * vv * (2.0 * T.d2[:, i] * P2[d] + T.d1[:, i] * P3[d]))
-            W = np.stack(rows).reshape(len(rows), -1)  # (3m, Nc p)
-            fv = coefs[idx] @ W.view(float).reshape(len(rows), -1)
-            Q[idx + 1] = fv.view(complex).reshape(idx.size, Nc, p)
-        # the march: q_{n+1} = q_n + E q_n + f_n
-        tmp = np.empty((Nc, p), dtype=complex)
-        st = self._step_of
-        for k in range(n):
-            np.multiply(E[st[k]], Q[k], out=tmp)
-            tmp += Q[k]
-            Q[k + 1] += tmp
-        # F, F′ at both ends of every interval
         G = T.G
-        Gs = _real_matrix(G)  # Re(G q) = q.view(float) @ Gs
-        GLs = _real_matrix(G * lam[None, :])
-        Qf = Q.view(float).reshape((n + 1) * Nc, 2 * p)
-        RGQ = (Qf @ Gs).reshape(n + 1, Nc, m)
-        RGL = (Qf @ GLs).reshape(n + 1, Nc, m)
         Ki, Ci = T.K_int, T.C_int
-        H1 = (G @ T.d1).real  # Re Σ_k G_ok d1_ki  (m, m)
-        H2 = (G @ T.d2).real
+        # Re(G q) and Re(G λ q) from q.view(float): rows of one wide product
+        RG = np.concatenate([_real_matrix(G), _real_matrix(G * lam[None, :])], axis=1).T
+        absG = np.abs(G)  # (m, p)
         dX = self._dX
-        Ab = A + B * dX[:, None] + C * (dX * dX)[:, None]  # road at the interval's end
-        Bb = B + 2.0 * C * dX[:, None]  # dR/dX at the end
-        vb = v[None, :, None]
-
-        def direct(R, Rp, Rpp):
-            """(−K r − C ṙ, (H1 − ... ) parts of F′) for road R, R′ (per X), R″."""
-            F0 = (-(R @ Ki.T))[:, None, :] - vb * (Rp @ Ci.T)[:, None, :]
-            F1 = ((R @ H1.T))[:, None, :] + vb * ((Rp @ (H2 - Ki).T))[:, None, :] \
-                - (vb * vb) * ((2.0 * Rpp) @ Ci.T)[:, None, :]
-            return F0, F1
-
-        Fa0, Fa1 = direct(A, B, C)
-        Fb0, Fb1 = direct(Ab, Bb, C)
-        Fa = RGQ[:-1] + Fa0
-        Fb = RGQ[1:] + Fb0
-        dFa = RGL[:-1] + Fa1
-        dFb = RGL[1:] + Fb1
-        # |F″| bound per interval: Σ|G|(|λ²q + λu0 + u1 + 2u2/λ| + |2u2/λ|) + |K r̈|
-        vrows = []
-        for i in range(m):
-            vrows.append(np.broadcast_to(lam * T.d1[:, i], (Nc, p)))
-        for i in range(m):
-            vrows.append(vv * (lam * T.d2[:, i] + T.d1[:, i]))
+        # direct terms at both ends: F += −K r − C ṙ; r = A (start), A + BΔX + CΔX² (end)
+        Ab = A + B * dX[:, None] + C * (dX * dX)[:, None]
+        Bb = B + 2.0 * C * dX[:, None]
+        Da0, Da1 = -(A @ Ki.T).T, -(B @ Ci.T).T  # (m, n): F = … + Da0 + v·Da1
+        Db0, Db1 = -(Ab @ Ki.T).T, -(Bb @ Ci.T).T
+        iv2 = 1.0 / (v * v)
+        bump_n = dX * dX / 8.0  # L² = ΔX²/v²
         if quad:
-            for i in range(m):
-                vrows.append(vv * vv * (2.0 * T.d2[:, i] + 2.0 * T.d1[:, i] / lam))
-        Vt = np.stack(vrows).reshape(len(vrows), -1)
-        Vf = Vt.view(float).reshape(len(vrows), -1)
-        absG = np.abs(G).T  # (p, m)
-        lam2 = lam * lam
-        K = np.empty((n, Nc, m))
-        blk = max(1, (1 << 20) // max(1, Nc * p))
-        for k0 in range(0, n, blk):
-            k1 = min(n, k0 + blk)
-            Wb = (coefs[k0:k1] @ Vf).view(complex).reshape(k1 - k0, Nc, p)
-            Wb += lam2 * Q[k0:k1]
-            K[k0:k1] = (np.abs(Wb).reshape(-1, p) @ absG).reshape(k1 - k0, Nc, m)
-        if quad:
-            cst = np.abs(C @ (2.0 * T.d1 / lam[:, None]).T) @ absG + 2.0 * np.abs(C @ Ki.T)
-            K += (vb * vb) * cst[:, None, :]
-        K *= 1.0 + 1e-9
-        Lt = dX[:, None] / v[None, :]  # (n, Nc) [s]
-        ta = self._X[:-1, None] / v[None, :]
-        tb = self._X[1:, None] / v[None, :]
+            cst = (np.abs(C @ (2.0 * T.d1 / lam[:, None]).T) @ absG.T
+                   + 2.0 * np.abs(C @ Ki.T)).T  # (m, n), × v²
+        Bn = max(8, min(256, (1 << 21) // max(1, 16 * Nc * p)))
+        nb = (n + Bn - 1) // Bn
+        cps = np.empty((nb, Nc, p), dtype=complex)  # state at every block start
+        hi = np.empty((m, n, Nc))  # max(F_a, F_b) + K L²/8
+        lo = np.empty((m, n, Nc))  # min(F_a, F_b) − K L²/8
+        top = np.empty((m, n, Nc))  # max(F_a, F_b)
+        bot = np.empty((m, n, Nc))  # min(F_a, F_b)
+        q = np.zeros((Nc, p), dtype=complex)
+        st = self._step_of
+        uniform = self._steps.size == 1
+        tmp = np.empty((Nc, p), dtype=complex)
+        buf = np.empty((Bn + 1, Nc, p), dtype=complex)
+        for b in range(nb):
+            k0 = b * Bn
+            k1 = min(n, k0 + Bn)
+            nk = k1 - k0
+            cps[b] = q
+            bq = buf[:nk + 1]
+            bq[0] = q
+            fview = bq[1:].reshape(nk, -1).view(float)
+            if uniform:
+                np.matmul(coefs[k0:k1], Wf[0], out=fview)
+            else:
+                for d in np.unique(st[k0:k1]):
+                    j = np.flatnonzero(st[k0:k1] == d)
+                    fview[j] = coefs[k0 + j] @ Wf[d]
+            for j in range(nk):
+                np.multiply(a_fac[st[k0 + j]], bq[j], out=tmp)
+                bq[j + 1] += tmp
+            q = bq[nk].copy()
+            flat = bq.reshape((nk + 1) * Nc, p).view(float)
+            FG = (RG @ flat.T).reshape(2 * m, nk + 1, Nc)
+            RGQ = FG[:m]
+            Fa = RGQ[:, :-1] + Da0[:, k0:k1, None] + v * Da1[:, k0:k1, None]
+            Fb = RGQ[:, 1:] + Db0[:, k0:k1, None] + v * Db1[:, k0:k1, None]
+            np.maximum(Fa, Fb, out=top[:, k0:k1])
+            np.minimum(Fa, Fb, out=bot[:, k0:k1])
+            # |F″| bound: Σ|G|(|λ²q + λu0 + u1 + 2u2/λ| + |2u2/λ|) + |K r̈|, on every interval
+            Wc = (coefs[k0:k1] @ Vf).view(complex).reshape(nk, Nc, p)
+            Wc += lam * lam * bq[:-1]
+            K = (absG @ np.abs(Wc).reshape(-1, p).T).reshape(m, nk, Nc)
+            if quad:
+                K += cst[:, k0:k1, None] * (v * v)
+            K *= (1.0 + 1e-9) * bump_n[None, k0:k1, None]
+            K *= iv2
+            np.add(top[:, k0:k1], K, out=hi[:, k0:k1])
+            np.subtract(bot[:, k0:k1], K, out=lo[:, k0:k1])
+        q_end = q
         on = self._on
-        onm = on >= 0
-        scale = np.maximum(np.max(np.abs(Fa), axis=0), np.max(np.abs(Fb), axis=0))  # (Nc, m)
-        tol = _REL * np.max(scale, axis=1, keepdims=True) + 1e-300
-        ctx = dict(Q=Q, v=v, E=E, coefs=coefs, Ki=Ki, Ci=Ci, H1=H1, H2=H2)
+        scale = np.maximum(np.max(top, axis=1), -np.min(bot, axis=1))  # (m, Nc)
+        tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
+        ctx = dict(v=v, cps=cps, Bn=Bn, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
         self._last_ctx = ctx  # (the last chunk: for inspection)
-        for sign, name in ((1.0, "max"), (-1.0, "min")):
-            fa, fb = sign * Fa, sign * Fb
-            ga, gb = sign * dFa, sign * dFb
+        kinds = [("passage", np.flatnonzero(on >= 0)), ("free", np.flatnonzero(on < 0))]
+        for sign, name, ends, bnd in ((1.0, "max", top, hi), (-1.0, "min", bot, lo)):
             res = {}
-            for kind, mask in (("passage", onm), ("free", ~onm)):
-                if not mask.any():
+            for kind, rows in kinds:
+                if rows.size == 0:
                     res[kind] = None
                     continue
-                sel = np.flatnonzero(mask)
-                ends = np.maximum(fa[sel], fb[sel])  # (ns, Nc, m)
-                j = np.argmax(ends, axis=0)  # (Nc, m)
-                best = np.take_along_axis(ends, j[None], 0)[0]
-                jn = sel[j]
-                use_a = np.take_along_axis(fa[sel], j[None], 0)[0] >= \
-                    np.take_along_axis(fb[sel], j[None], 0)[0]
-                cidx = np.arange(Nc)[:, None]
-                bt = np.where(use_a, ta[jn, cidx], tb[jn, cidx])
-                bn = jn
-                U = _interior_bound(fa[sel], ga[sel], fb[sel], gb[sel], K[sel],
-                                    Lt[sel][:, :, None])
-                cand = U > best[None] + tol[None]
-                ii, cc, oo = np.nonzero(cand)
-                if ii.size:
-                    nn = sel[ii]
-                    best, bt, bn = self._search(ctx, sign, nn, cc, oo, fa[nn, cc, oo],
-                                                ga[nn, cc, oo], fb[nn, cc, oo],
-                                                gb[nn, cc, oo], K[nn, cc, oo],
-                                                Lt[nn, cc], tol[cc, 0], best, bt, bn)
-                res[kind] = (best, bt, bn)
+                sub = sign * ends[:, rows]  # (m, nr, Nc)
+                j = np.argmax(sub, axis=1)  # (m, Nc)
+                best = np.take_along_axis(sub, j[:, None], 1)[:, 0]
+                bn = rows[j]
+                bt = self._end_time(ctx, sign, bn, best)
+                cand = sign * bnd[:, rows] > best[:, None, :] + tol
+                oo, ii, cc = np.nonzero(cand)
+                if oo.size:
+                    best, bt, bn = self._search(ctx, sign, rows[ii], cc, oo, tol[cc],
+                                                best.T.copy(), bt.T.copy(), bn.T.copy())
+                    best, bt, bn = best.T, bt.T, bn.T
+                res[kind] = (best.T, bt.T, bn.T)  # (Nc, m)
             pas, fre = res["passage"], res["free"]
             if pas is not None:
                 out["passage_" + name][cases] = sign * pas[0]
                 out["passage_" + name + "_t"][cases] = pas[1]
-            wins = [r for r in (fre, pas) if r is not None]  # free first: ties → free
-            wbest, wt, wn = wins[0]
-            wbest, wt, wn = wbest.copy(), wt.copy(), wn.copy()
-            for r in wins[1:]:
-                better = r[0] > wbest
-                wbest = np.where(better, r[0], wbest)
-                wt = np.where(better, r[1], wt)
-                wn = np.where(better, r[2], wn)
+            # the window: the better of passage and free stretches; a tie to rounding at
+            # one instant (an exit where F is continuous) is reported as during the passage
+            if pas is None or fre is None:
+                wbest, wt, wn = (x.copy() for x in (pas if fre is None else fre))
+            else:
+                tie = (np.abs(pas[0] - fre[0]) <= tol[:, None]) & \
+                    (np.abs(pas[1] - fre[1]) <= 1e-12 * np.abs(fre[1]))
+                use = (pas[0] > fre[0]) | tie
+                wbest = np.where(use, pas[0], fre[0])
+                wt = np.where(use, pas[1], fre[1])
+                wn = np.where(use, pas[2], fre[2])
             out["window_" + name][cases] = sign * wbest
             out["window_" + name + "_t"][cases] = wt
             out["window_" + name + "_on"][cases] = on[wn]
         # after the last exit: decaying part and the static offset at the final level
         u_end = self._end_road @ T.d1.T  # (p,) Σ_i d1_ki R_i
         q_inf = -u_end / lam
-        c_mod = Q[n] - q_inf[None, :]
-        out["after_c"][cases] = c_mod[:, None, :] * G[None, :, :]
+        out["after_c"][cases] = (q_end - q_inf[None, :])[:, None, :] * G[None, :, :]
         out["after_offset"][cases] = (G @ q_inf).real - Ki @ self._end_road
 
-    def _eval(self, ctx, nn, cc, tau):
-        """F and F′ (k, m) at τ [s] into interval nn, for chunk-local cases cc."""
+    def _state(self, ctx, nn, cc):
+        """q at the start of interval nn for chunk-local cases cc: from the block
+        checkpoint, re-marched with the same steps and forcing (k,) → (k, p)."""
+        Bn = ctx["Bn"]
+        blk = nn // Bn
+        q = ctx["cps"][blk, cc].copy()
+        k = blk * Bn
+        p = q.shape[1]
+        Nc = ctx["v"].size
+        st = self._step_of
+        coefs = ctx["coefs"]
+        for _ in range(Bn):
+            go = np.flatnonzero(k < nn)
+            if go.size == 0:
+                break
+            kg, cg = k[go], cc[go]
+            d = st[kg]
+            a = ctx["a_fac"][d, cg]
+            f = np.empty((go.size, p), dtype=complex)
+            for dd in np.unique(d):
+                sel = np.flatnonzero(d == dd)
+                Wd = ctx["Wf"][dd].reshape(coefs.shape[1], Nc, p, 2)[:, cg[sel]]
+                f[sel] = np.ascontiguousarray(np.einsum("kr,rkpc->kpc", coefs[kg[sel]], Wd)
+                                              ).view(complex)[..., 0]
+            q[go] = a * q[go] + f
+            k[go] += 1
+        return q
+
+    def _end_time(self, ctx, sign, bn, best):
+        """Time of the best end value: the start of interval bn if its F_a is the best,
+        else its end (m, Nc) arrays."""
+        m, Nc = bn.shape
+        oo, cc = np.meshgrid(np.arange(m), np.arange(Nc), indexing="ij")
+        nn, cc, oo = bn.ravel(), cc.ravel(), oo.ravel()
+        q0 = self._state(ctx, nn, cc)
+        v = ctx["v"][cc]
+        F0, _ = self._eval(ctx, q0, nn, cc, np.zeros(nn.size))
+        F1, _ = self._eval(ctx, q0, nn, cc, self._dX[nn] / v)
+        ar = np.arange(nn.size)
+        fa, fb = sign * F0[ar, oo], sign * F1[ar, oo]
+        ta = self._X[nn] / v
+        tb = self._X[nn + 1] / v
+        bb = best.ravel()
+        t = np.where(np.abs(fa - bb) <= np.abs(fb - bb), ta, tb)
+        return t.reshape(m, Nc)
+
+    def _eval(self, ctx, q0, nn, cc, tau, curv=False):
+        """F and F′ (k, m) at τ [s] into interval nn (state q0 (k, p) at its start) for
+        chunk-local cases cc; with ``curv`` also the |F″| bound K (k, m) of the interval."""
         T = self.terms
         lam = T.lam
-        m = T.l.size
         v = ctx["v"][cc]
         Dt = tau[:, None]
         z = lam[None, :] * Dt
@@ -416,68 +468,87 @@ class ProfileEvent:
         zp2 = _z_phi2(z, Ez)
         P1 = Ez / lam
         P2 = Dt * zp2 / lam
-        q0 = ctx["Q"][nn, cc]
         A, B, C = self._A[nn], self._B[nn], self._C[nn]
         vv = v[:, None]
         u0 = A @ T.d1.T + vv * (B @ T.d2.T)
         u1 = vv * (B @ T.d1.T) + 2.0 * vv * vv * (C @ T.d2.T)
         q = q0 + Ez * q0 + u0 * P1 + u1 * P2
+        u2 = vv * vv * (C @ T.d1.T)
         if self._quad:
             P3 = Dt * Dt * _z_phi3(z, zp2) / lam
-            u2 = vv * vv * (C @ T.d1.T)
             q += u2 * P3  # P3 = 2Δ³φ₃(λΔ)
             uq = u0 + u1 * Dt + u2 * Dt * Dt
         else:
             uq = u0 + u1 * Dt
         xi = v * tau
-        R = A + B * xi[:, None] + C * (xi * xi)[:, None]
+        Rr = A + B * xi[:, None] + C * (xi * xi)[:, None]
         Rp = B + 2.0 * C * xi[:, None]
         G = T.G
-        F = (q @ G.T).real - R @ ctx["Ki"].T - vv * (Rp @ ctx["Ci"].T)
+        F = (q @ G.T).real - Rr @ T.K_int.T - vv * (Rp @ T.C_int.T)
         dq = lam * q + uq
-        dF = (dq @ G.T).real - vv * (Rp @ ctx["Ki"].T) - 2.0 * vv * vv * (C @ ctx["Ci"].T)
-        del m
-        return F, dF
+        dF = (dq @ G.T).real - vv * (Rp @ T.K_int.T) - 2.0 * vv * vv * (C @ T.C_int.T)
+        if not curv:
+            return F, dF
+        w = lam * lam * q0 + lam * u0 + u1 + 2.0 * u2 / lam
+        c2 = np.abs(2.0 * u2 / lam)
+        K = (np.abs(w) + c2) @ np.abs(G).T + 2.0 * vv * vv * np.abs(C @ T.K_int.T)
+        return F, dF, K * (1.0 + 1e-9)
 
-    def _search(self, ctx, sign, nn, cc, oo, fa, ga, fb, gb, K, L, tol, best, bt, bn):
+    def _search(self, ctx, sign, nn, cc, oo, tol, best, bt, bn):
         """Branch and bound over candidate (interval nn, case cc, output oo) triples:
         bisection with the interior bound, plus the regula-falsi root of f′ where it
-        changes sign from + to −. Updates and returns (best, bt, bn) (Nc, m)."""
+        changes sign from + to −. ``best``, ``bt``, ``bn`` (Nc, m) are updated and
+        returned."""
         X = self._X
         v = ctx["v"]
+        q0b = self._state(ctx, nn, cc)
+        nb_, cb_ = nn, cc
+        L = (self._dX[nn]) / v[cc]
+        ar = np.arange(nn.size)
+        F0, dF0, K0 = self._eval(ctx, q0b, nn, cc, np.zeros(nn.size), curv=True)
+        F1, dF1 = self._eval(ctx, q0b, nn, cc, L)
+        fa, ga = sign * F0[ar, oo], sign * dF0[ar, oo]
+        fb, gb = sign * F1[ar, oo], sign * dF1[ar, oo]
+        K = K0[ar, oo]
+        ci = ar.copy()  # candidate id (into q0b, nb_, cb_)
         a = np.zeros(nn.size)
         b = L.copy()
         best = best.copy()
         bt = bt.copy()
         bn = bn.copy()
+        U = _interior_bound(fa, ga, fb, gb, K, b - a)
+        keep = U > best[cc, oo] + tol
+        ci, oo, K, tol = ci[keep], oo[keep], K[keep], tol[keep]
+        a, b, fa, ga, fb, gb = a[keep], b[keep], fa[keep], ga[keep], fb[keep], gb[keep]
         for _level in range(_LEVELS):
-            if nn.size == 0:
+            if ci.size == 0:
                 break
             mid = 0.5 * (a + b)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rf = a + (b - a) * ga / (ga - gb)
             bracket = (ga > 0) & (gb < 0) & np.isfinite(rf) & (rf > a) & (rf < b)
             pts = np.concatenate([mid, rf[bracket]])
-            who = np.concatenate([np.arange(nn.size), np.flatnonzero(bracket)])
-            F, dF = self._eval(ctx, nn[who], cc[who], pts)
-            fval = sign * F[np.arange(who.size), oo[who]]
-            gval = sign * dF[np.arange(who.size), oo[who]]
-            # update the best values with every evaluated point
-            tval = X[nn[who]] / v[cc[who]] + pts
-            order = np.lexsort((fval, oo[who], cc[who]))
-            c_s, o_s = cc[who][order], oo[who][order]
+            who = np.concatenate([np.arange(ci.size), np.flatnonzero(bracket)])
+            cw = ci[who]
+            F, dF = self._eval(ctx, q0b[cw], nb_[cw], cb_[cw], pts)
+            ow = oo[who]
+            fval = sign * F[np.arange(who.size), ow]
+            gval = sign * dF[np.arange(who.size), ow]
+            tval = X[nb_[cw]] / v[cb_[cw]] + pts
+            c_w = cb_[cw]
+            order = np.lexsort((fval, ow, c_w))
+            c_s, o_s = c_w[order], ow[order]
             last = np.r_[(c_s[1:] != c_s[:-1]) | (o_s[1:] != o_s[:-1]), True]
             pick = order[last]
-            pc, po = cc[who][pick], oo[who][pick]
+            pc, po = c_w[pick], ow[pick]
             better = fval[pick] > best[pc, po]
             pc, po, pk = pc[better], po[better], pick[better]
             best[pc, po] = fval[pk]
             bt[pc, po] = tval[pk]
-            bn[pc, po] = nn[who][pk]
+            bn[pc, po] = nb_[cw][pk]
             # split at the midpoint
-            fm, gm = fval[:nn.size], gval[:nn.size]
-            nn2 = np.concatenate([nn, nn])
-            cc2 = np.concatenate([cc, cc])
+            fm, gm = fval[:ci.size], gval[:ci.size]
+            ci2 = np.concatenate([ci, ci])
             oo2 = np.concatenate([oo, oo])
             K2 = np.concatenate([K, K])
             tol2 = np.concatenate([tol, tol])
@@ -488,17 +559,31 @@ class ProfileEvent:
             fb2 = np.concatenate([fm, fb])
             gb2 = np.concatenate([gm, gb])
             U = _interior_bound(fa2, ga2, fb2, gb2, K2, b2 - a2)
-            keep = (U > best[cc2, oo2] + tol2) & (b2 > a2)
-            nn, cc, oo, K, tol = nn2[keep], cc2[keep], oo2[keep], K2[keep], tol2[keep]
+            keep = (U > best[cb_[ci2], oo2] + tol2) & (b2 > a2)
+            ci, oo, K, tol = ci2[keep], oo2[keep], K2[keep], tol2[keep]
             a, b, fa, ga, fb, gb = a2[keep], b2[keep], fa2[keep], ga2[keep], fb2[keep], \
                 gb2[keep]
         else:
-            if nn.size:
+            if ci.size:
                 raise RuntimeError(
                     f"ProfileEvent: the extreme search did not converge in {_LEVELS} "
-                    f"bisection levels ({nn.size} sub-intervals left); refused rather than "
+                    f"bisection levels ({ci.size} sub-intervals left); refused rather than "
                     "returning an unverified peak")
         return best, bt, bn
+
+
+def _one_blas_thread():
+    """The march's matrix products are skinny (inner dimension 4–6) and memory bound: a
+    multi-threaded BLAS only adds synchronisation (measured 20× slower on a loaded 2-core
+    machine). Limit BLAS to one thread during the march when threadpoolctl is installed
+    (an optional dependency; without it the results are the same, only slower)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
 
 
 def _interior_bound(fa, ga, fb, gb, K, L):

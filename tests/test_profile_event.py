@@ -54,7 +54,20 @@ def compare(vehicle, road, v, footprint=None, bar=1e-9):
         assert np.all(dt[finite] <= 1e-7 * np.broadcast_to(t_end, dt.shape)[finite]), \
             (key, np.max(dt[finite]))
         assert np.array_equal(eg[key + "_after"], ef[key + "_after"])
-        assert np.array_equal(eg[key + "_on"], ef[key + "_on"]), key
+        # 'where': equal, except at an exit instant where F is continuous (both one-sided
+        # limits are the same value; the general engine's choice there follows rounding,
+        # the profile engine reports the passage)
+        diff = eg[key + "_on"] != ef[key + "_on"]
+        if np.any(diff):
+            w = fast._whole()
+            vv = np.asarray(fast.speed, dtype=float).reshape(-1, 1)
+            tn = w._X[None, :] / vv  # (N, nodes)
+            for c, o in zip(*np.nonzero(diff)):
+                n_at = np.flatnonzero(np.abs(tn[c] - ef[key + "_t"][c, o]) <= 1e-12 * tn[c, -1])
+                assert n_at.size and np.any((n_at > 0) & (n_at < w._on.size) &
+                                            (w._on[np.minimum(n_at, w._on.size - 1)] !=
+                                             w._on[n_at - 1])), (key, c, o)
+                assert abs(eg[key][c, o] - ef[key][c, o]) <= 1e-12 * scale
     assert np.allclose(fast.complex_amplitude, gen.complex_amplitude, rtol=0,
                        atol=1e-11 * np.max(np.abs(gen.complex_amplitude)))
     assert np.allclose(fast.after_offset, gen.after_offset, rtol=0, atol=1e-11 * scale)
