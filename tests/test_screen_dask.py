@@ -84,7 +84,7 @@ def test_whole_example_survey_dask_equals_in_process(cluster):
     pd.testing.assert_frame_equal(a_cases, b_cases, check_exact=True)
 
 
-@pytest.mark.slow  # the connection attempt waits for its 30 s timeout
+@pytest.mark.slow  # the connection attempt waits for its (3 s) timeout
 def test_unreachable_scheduler_is_a_clear_error(survey_part, monkeypatch):
     import dafgen.screening
 
