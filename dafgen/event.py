@@ -58,7 +58,7 @@ _MIN_ON = 8  # samples on a segment where a contact is on a feature
 _EDGE = 1e-15  # slope is evaluated this far inside a piece (one-sided limits)
 _ROOT_STEPS = 40
 # Gauss–Legendre rule on [0, 1] for the increments of the marched Φ (see _phi_march)
-_GL_M = 8
+_GL_M = 6
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_M)
 _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
@@ -777,9 +777,13 @@ def _phi_march(mod, gamma, case, s, j, phi1):
     the integral by the _GL_M-point Gauss–Legendre rule (nodes strictly inside the step, so
     only the piece's own smooth values are used). The first sample takes ``phi_partial``;
     |e^{γδ}| ≤ 1 (Re γ ≤ 0), so the error of each increment is carried, not amplified. The
-    sampling step has |λ|h ≤ 2π/8 for the fastest mode and δ ≤ 1/7 of the width, where the
-    8-point rule's remainder ((8!)⁴/(17·(16!)³)·(|γδ| + δ·ρ)^{16}, ρ the shape's rate of
-    variation) is far below rounding for the library shapes. This is CHECKED on every
+    sampling step has |λ|h ≤ 2π/8 for the fastest mode and δ ≤ 1/7 of the width. The
+    M-point rule's remainder is (M!)⁴/((2M+1)((2M)!)³)·δ^{2M+1}·|f^{(2M)}| for the integrand
+    f(u) = γe^{γ(δ−u)}r̃(s+u), about (M!)⁴/((2M+1)((2M)!)³)·(|γδ| + δρ)^{2M} relative, ρ the
+    shape's rate of variation: for M = 6 and the worst step of a cosine (|γδ| = π/4,
+    δρ = 2π/7) 1e-13, and measured ≤ 1.6e-13 of max|Φ| on every library shape over
+    |γ| 1e-6 … 2e3 (tests/test_event_march.py; 8 points give 4e-14, phi_partial's own
+    level, for 4/3 of the cost). This is CHECKED on every
     segment: the marched values at its middle and last sample are compared with
     ``phi_partial`` there and must agree to _MARCH_TOL of the segment's largest |Φ| (per
     mode); a segment that fails is evaluated by ``phi_partial`` at every sample. The middle
@@ -802,19 +806,24 @@ def _phi_march(mod, gamma, case, s, j, phi1):
     gd = gam * delta[:, None]
     E = np.exp(gd)
     W = gd[:, :, None] * _GL_W * np.exp(gd[:, :, None] * _GL_1X)  # (G, p, M)
+    p = gam.shape[1]
+    W = np.ascontiguousarray(np.concatenate([W.real, W.imag], axis=1).transpose(0, 2, 1))
     grp = np.repeat(np.arange(G), n1 + 1)
     nodes = s0[grp, None] + (j - 1.0)[:, None] * delta[grp, None] + _GL_X * delta[grp, None]
     R = np.asarray(mod.shape(nodes), dtype=float)  # row of sample j: the step j−1 → j
     order = np.argsort(-n1, kind="stable")
     st, n1s, Es, Ws = starts[order], n1[order], E[order], W[order]
-    out = np.empty((n, gam.shape[1]), dtype=complex)
+    out = np.empty((n, p), dtype=complex)
     cur = P0[order]
     out[st] = cur
     neg = -n1s
     for jj in range(1, int(n1s[0]) + 1):
         na = int(np.searchsorted(neg, -jj, side="right"))
         idx = st[:na] + jj
-        cur = Es[:na] * cur[:na] + np.einsum("am,apm->ap", R[idx], Ws[:na])
+        inc = np.einsum("am,amk->ak", R[idx], Ws[:na])  # (na, 2p): real parts, imaginary
+        cur = Es[:na] * cur[:na]
+        cur.real += inc[:, :p]
+        cur.imag += inc[:, p:]
         out[idx] = cur
     scale = np.maximum.reduceat(np.abs(out), starts, axis=0)
     scale = np.maximum(scale, np.maximum(np.abs(Pmid), np.abs(Pend)))
