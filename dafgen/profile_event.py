@@ -61,6 +61,7 @@ _STEP_ULPS = 8  # step lengths equal to within this many ulp of the road length 
 _DROP = 1e-14  # intervals shorter than this × the road length are merged (as WholeEvent)
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
 _LEVELS = 80
+_CHECK = 8  # exact per-mode curvature (and a state checkpoint) every this many nodes
 
 
 def profile_only(features):
@@ -283,6 +284,44 @@ class ProfileEvent:
         V = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
         return V.view(float).reshape(len(rows), -1)
 
+    def _tables(self):
+        """Speed-independent (m, n) tables of the direct terms and of the |F″| bound."""
+        if getattr(self, "_tab", None) is not None:
+            return self._tab
+        T = self.terms
+        lam = T.lam
+        A, B, C = self._A, self._B, self._C
+        dX = self._dX
+        Ki, Ci, G = T.K_int, T.C_int, T.G
+        Ab = A + B * dX[:, None] + C * (dX * dX)[:, None]
+        Bb = B + 2.0 * C * dX[:, None]
+        t = {}
+        # F = Re(G q) + D0 + v·D1 at the start (a) and the end (b) of every interval
+        t["Da0"], t["Da1"] = -(A @ Ki.T).T, -(B @ Ci.T).T
+        t["Db0"], t["Db1"] = -(Ab @ Ki.T).T, -(Bb @ Ci.T).T
+        # F″(0+) = Re(G λ² q) + T2a + v·T2b + v²·T2c (λu0 + u1 and −K_int r̈)
+        MA = (G @ (lam[:, None] * T.d1)).real
+        MB = (G @ (lam[:, None] * T.d2 + T.d1)).real
+        MC = (G @ (2.0 * T.d2)).real
+        t["T2a"], t["T2b"], t["T2c"] = (A @ MA.T).T, (B @ MB.T).T, (C @ (MC - 2.0 * Ki).T).T
+        # bound of S = Σ_k |G_ok||λ_k||w_k| from one interval to the next: w jumps by
+        # (λ d2 + d1)·Δṙ + d2·Δr̈ at a node and by the change of c = 2u2/λ
+        aGl = np.abs(G) * np.abs(lam)[None, :]  # (m, p)
+        M1 = aGl @ np.abs(lam[:, None] * T.d2 + T.d1)
+        M2 = aGl @ np.abs(T.d2)
+        M3 = np.abs(G) @ np.abs(T.d1)
+        n = A.shape[0]
+        J1 = np.zeros((n, M1.shape[0]))
+        J2 = np.zeros_like(J1)
+        if n > 1:
+            J1[1:] = np.abs(B[1:] - Bb[:-1]) @ M1.T
+            J2[1:] = 2.0 * (np.abs(C[1:] - C[:-1]) @ M2.T + (np.abs(C[1:]) + np.abs(C[:-1]))
+                            @ M3.T)
+        t["CJ1"], t["CJ2"] = np.cumsum(J1, axis=0).T, np.cumsum(J2, axis=0).T  # (m, n)
+        t["aGl"] = aGl
+        self._tab = t
+        return t
+
     def _chunk(self, cases, out):
         T = self.terms
         lam = T.lam
@@ -292,34 +331,31 @@ class ProfileEvent:
         A, B, C = self._A, self._B, self._C
         n = A.shape[0]
         quad = self._quad
+        tab = self._tables()
         E, P1, P2, P3 = self._step_tables(v)
         a_fac = 1.0 + E  # e^{λΔ} per distinct step (nd, Nc, p)
         Wf = self._weights(v, P1, P2, P3)
         Vf = self._curv_weights(v)
         coefs = np.concatenate([A, B, C], axis=1) if quad else np.concatenate([A, B], axis=1)
         G = T.G
-        Ki, Ci = T.K_int, T.C_int
-        # Re(G q) and Re(G λ q) from q.view(float): rows of one wide product
-        RG = np.concatenate([_real_matrix(G), _real_matrix(G * lam[None, :])], axis=1).T
-        absG = np.abs(G)  # (m, p)
+        Ki = T.K_int
+        # Re(G q), Re(G λ q), Re(G λ² q) from q.view(float): rows of one wide product
+        RG = np.concatenate([_real_matrix(G), _real_matrix(G * lam[None, :]),
+                             _real_matrix(G * (lam * lam)[None, :])], axis=1).T
+        aGl = tab["aGl"]
         dX = self._dX
-        # direct terms at both ends: F += −K r − C ṙ; r = A (start), A + BΔX + CΔX² (end)
-        Ab = A + B * dX[:, None] + C * (dX * dX)[:, None]
-        Bb = B + 2.0 * C * dX[:, None]
-        Da0, Da1 = -(A @ Ki.T).T, -(B @ Ci.T).T  # (m, n): F = … + Da0 + v·Da1
-        Db0, Db1 = -(Ab @ Ki.T).T, -(Bb @ Ci.T).T
-        iv2 = 1.0 / (v * v)
-        bump_n = dX * dX / 8.0  # L² = ΔX²/v²
-        if quad:
-            cst = (np.abs(C @ (2.0 * T.d1 / lam[:, None]).T) @ absG.T
-                   + 2.0 * np.abs(C @ Ki.T)).T  # (m, n), × v²
-        Bn = max(8, min(256, (1 << 21) // max(1, 16 * Nc * p)))
+        vb = v[None, None, :]
+        v2 = vb * vb
+        Jc = _CHECK
+        Bn = max(Jc, min(256, (1 << 21) // max(1, 16 * Nc * p)) // Jc * Jc)
         nb = (n + Bn - 1) // Bn
-        cps = np.empty((nb, Nc, p), dtype=complex)  # state at every block start
+        cps = np.empty(((n + Jc - 1) // Jc, Nc, p), dtype=complex)  # q every Jc nodes
         hi = np.empty((m, n, Nc))  # max(F_a, F_b) + K L²/8
         lo = np.empty((m, n, Nc))  # min(F_a, F_b) − K L²/8
         top = np.empty((m, n, Nc))  # max(F_a, F_b)
         bot = np.empty((m, n, Nc))  # min(F_a, F_b)
+        top_a = np.empty((m, n, Nc), dtype=bool)  # the max is F_a (else F_b)
+        bot_a = np.empty((m, n, Nc), dtype=bool)
         q = np.zeros((Nc, p), dtype=complex)
         st = self._step_of
         uniform = self._steps.size == 1
@@ -329,7 +365,6 @@ class ProfileEvent:
             k0 = b * Bn
             k1 = min(n, k0 + Bn)
             nk = k1 - k0
-            cps[b] = q
             bq = buf[:nk + 1]
             bq[0] = q
             fview = bq[1:].reshape(nk, -1).view(float)
@@ -343,48 +378,81 @@ class ProfileEvent:
                 np.multiply(a_fac[st[k0 + j]], bq[j], out=tmp)
                 bq[j + 1] += tmp
             q = bq[nk].copy()
+            cps[k0 // Jc:(k1 + Jc - 1) // Jc] = bq[0:nk:Jc]
             flat = bq.reshape((nk + 1) * Nc, p).view(float)
-            FG = (RG @ flat.T).reshape(2 * m, nk + 1, Nc)
-            RGQ = FG[:m]
-            Fa = RGQ[:, :-1] + Da0[:, k0:k1, None] + v * Da1[:, k0:k1, None]
-            Fb = RGQ[:, 1:] + Db0[:, k0:k1, None] + v * Db1[:, k0:k1, None]
-            np.maximum(Fa, Fb, out=top[:, k0:k1])
-            np.minimum(Fa, Fb, out=bot[:, k0:k1])
-            # |F″| bound: Σ|G|(|λ²q + λu0 + u1 + 2u2/λ| + |2u2/λ|) + |K r̈|, on every interval
-            Wc = (coefs[k0:k1] @ Vf).view(complex).reshape(nk, Nc, p)
-            Wc += lam * lam * bq[:-1]
-            K = (absG @ np.abs(Wc).reshape(-1, p).T).reshape(m, nk, Nc)
+            FG = (RG @ flat.T).reshape(3 * m, nk + 1, Nc)
+            sl = slice(k0, k1)
+            Fa = FG[:m, :-1] + tab["Da0"][:, sl, None] + vb * tab["Da1"][:, sl, None]
+            Fb = FG[:m, 1:] + tab["Db0"][:, sl, None] + vb * tab["Db1"][:, sl, None]
+            np.maximum(Fa, Fb, out=top[:, sl])
+            np.minimum(Fa, Fb, out=bot[:, sl])
+            np.greater_equal(Fa, Fb, out=top_a[:, sl])
+            np.less_equal(Fa, Fb, out=bot_a[:, sl])
+            # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
+            # exact at every Jc-th node, then carried with the rigorous jump bounds
+            F2 = FG[2 * m:, :-1]
+            F2 += tab["T2a"][:, sl, None]
+            F2 += vb * tab["T2b"][:, sl, None]
             if quad:
-                K += cst[:, k0:k1, None] * (v * v)
-            K *= (1.0 + 1e-9) * bump_n[None, k0:k1, None]
-            K *= iv2
-            np.add(top[:, k0:k1], K, out=hi[:, k0:k1])
-            np.subtract(bot[:, k0:k1], K, out=lo[:, k0:k1])
+                F2 += v2 * tab["T2c"][:, sl, None]
+            K = np.abs(F2)
+            rows = np.arange(k0, k1, Jc)
+            Wc = (coefs[rows] @ Vf).view(complex).reshape(rows.size, Nc, p)
+            Wc += lam * lam * bq[0:nk:Jc]
+            Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, rows.size, Nc)
+            g = (np.arange(k0, k1) // Jc) - k0 // Jc  # checkpoint of each interval
+            cj1 = tab["CJ1"][:, sl] - tab["CJ1"][:, rows][:, g]
+            cj2 = tab["CJ2"][:, sl] - tab["CJ2"][:, rows][:, g]
+            Sv = Scp[:, g] / vb  # S/v, × ΔX gives τ·S at the interval's end
+            Sv += cj1[:, :, None]
+            Sv += vb * cj2[:, :, None]
+            Sv *= dX[None, sl, None]
+            K += Sv
+            K *= (1.0 + 1e-9) * (dX[sl] * dX[sl] / 8.0)[None, :, None]
+            K /= v2
+            np.add(top[:, sl], K, out=hi[:, sl])
+            np.subtract(bot[:, sl], K, out=lo[:, sl])
         q_end = q
         on = self._on
         scale = np.maximum(np.max(top, axis=1), -np.min(bot, axis=1))  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
-        ctx = dict(v=v, cps=cps, Bn=Bn, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
+        ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
         self._last_ctx = ctx  # (the last chunk: for inspection)
-        kinds = [("passage", np.flatnonzero(on >= 0)), ("free", np.flatnonzero(on < 0))]
-        for sign, name, ends, bnd in ((1.0, "max", top, hi), (-1.0, "min", bot, lo)):
+        kinds = [("passage", _runs(on >= 0)), ("free", _runs(on < 0))]
+        X = self._X
+        for sign, name, ends, bnd, is_a in ((1.0, "max", top, hi, top_a),
+                                            (-1.0, "min", bot, lo, bot_a)):
             res = {}
-            for kind, rows in kinds:
-                if rows.size == 0:
+            for kind, runs in kinds:
+                if not runs:
                     res[kind] = None
                     continue
-                sub = sign * ends[:, rows]  # (m, nr, Nc)
-                j = np.argmax(sub, axis=1)  # (m, Nc)
-                best = np.take_along_axis(sub, j[:, None], 1)[:, 0]
-                bn = rows[j]
-                bt = self._end_time(ctx, sign, bn, best)
-                cand = sign * bnd[:, rows] > best[:, None, :] + tol
-                oo, ii, cc = np.nonzero(cand)
+                best = np.full((m, Nc), -np.inf)
+                bn = np.zeros((m, Nc), dtype=int)
+                for r0, r1 in runs:  # contiguous runs of intervals of this kind
+                    sub = ends[:, r0:r1]
+                    j = np.argmax(sub, axis=1) if sign > 0 else np.argmin(sub, axis=1)
+                    val = sign * np.take_along_axis(sub, j[:, None], 1)[:, 0]
+                    better = val > best
+                    best = np.where(better, val, best)
+                    bn = np.where(better, r0 + j, bn)
+                ia = np.take_along_axis(is_a, bn[:, None, :], 1)[:, 0]
+                bt = np.where(ia, X[bn], X[bn + 1]) / v[None, :]
+                oo_l, ii_l, cc_l = [], [], []
+                for r0, r1 in runs:
+                    if sign > 0:
+                        cand = bnd[:, r0:r1] > (best + tol)[:, None, :]
+                    else:
+                        cand = bnd[:, r0:r1] < (-best - tol)[:, None, :]
+                    oo, ii, cc = np.nonzero(cand)
+                    oo_l.append(oo)
+                    ii_l.append(ii + r0)
+                    cc_l.append(cc)
+                oo, ii, cc = (np.concatenate(x) for x in (oo_l, ii_l, cc_l))
+                best, bt, bn = best.T.copy(), bt.T.copy(), bn.T.copy()  # (Nc, m)
                 if oo.size:
-                    best, bt, bn = self._search(ctx, sign, rows[ii], cc, oo, tol[cc],
-                                                best.T.copy(), bt.T.copy(), bn.T.copy())
-                    best, bt, bn = best.T, bt.T, bn.T
-                res[kind] = (best.T, bt.T, bn.T)  # (Nc, m)
+                    best, bt, bn = self._search(ctx, sign, ii, cc, oo, tol[cc], best, bt, bn)
+                res[kind] = (best, bt, bn)
             pas, fre = res["passage"], res["free"]
             if pas is not None:
                 out["passage_" + name][cases] = sign * pas[0]
@@ -410,17 +478,17 @@ class ProfileEvent:
         out["after_offset"][cases] = (G @ q_inf).real - Ki @ self._end_road
 
     def _state(self, ctx, nn, cc):
-        """q at the start of interval nn for chunk-local cases cc: from the block
-        checkpoint, re-marched with the same steps and forcing (k,) → (k, p)."""
-        Bn = ctx["Bn"]
-        blk = nn // Bn
+        """q at the start of interval nn for chunk-local cases cc: from the checkpoint
+        (every Jc nodes), re-marched with the same steps and forcing (k,) → (k, p)."""
+        Jc = ctx["Jc"]
+        blk = nn // Jc
         q = ctx["cps"][blk, cc].copy()
-        k = blk * Bn
+        k = blk * Jc
         p = q.shape[1]
         Nc = ctx["v"].size
         st = self._step_of
         coefs = ctx["coefs"]
-        for _ in range(Bn):
+        for _ in range(Jc):
             go = np.flatnonzero(k < nn)
             if go.size == 0:
                 break
@@ -437,27 +505,10 @@ class ProfileEvent:
             k[go] += 1
         return q
 
-    def _end_time(self, ctx, sign, bn, best):
-        """Time of the best end value: the start of interval bn if its F_a is the best,
-        else its end (m, Nc) arrays."""
-        m, Nc = bn.shape
-        oo, cc = np.meshgrid(np.arange(m), np.arange(Nc), indexing="ij")
-        nn, cc, oo = bn.ravel(), cc.ravel(), oo.ravel()
-        q0 = self._state(ctx, nn, cc)
-        v = ctx["v"][cc]
-        F0, _ = self._eval(ctx, q0, nn, cc, np.zeros(nn.size))
-        F1, _ = self._eval(ctx, q0, nn, cc, self._dX[nn] / v)
-        ar = np.arange(nn.size)
-        fa, fb = sign * F0[ar, oo], sign * F1[ar, oo]
-        ta = self._X[nn] / v
-        tb = self._X[nn + 1] / v
-        bb = best.ravel()
-        t = np.where(np.abs(fa - bb) <= np.abs(fb - bb), ta, tb)
-        return t.reshape(m, Nc)
-
     def _eval(self, ctx, q0, nn, cc, tau, curv=False):
         """F and F′ (k, m) at τ [s] into interval nn (state q0 (k, p) at its start) for
-        chunk-local cases cc; with ``curv`` also the |F″| bound K (k, m) of the interval."""
+        chunk-local cases cc; with ``curv`` = the intervals' lengths L [s] (and τ = 0) also
+        a rigorous bound K (k, m) of |F″| over each interval."""
         T = self.terms
         lam = T.lam
         v = ctx["v"][cc]
@@ -487,12 +538,17 @@ class ProfileEvent:
         F = (q @ G.T).real - Rr @ T.K_int.T - vv * (Rp @ T.C_int.T)
         dq = lam * q + uq
         dF = (dq @ G.T).real - vv * (Rp @ T.K_int.T) - 2.0 * vv * vv * (C @ T.C_int.T)
-        if not curv:
+        if curv is False:
             return F, dF
-        w = lam * lam * q0 + lam * u0 + u1 + 2.0 * u2 / lam
-        c2 = np.abs(2.0 * u2 / lam)
-        K = (np.abs(w) + c2) @ np.abs(G).T + 2.0 * vv * vv * np.abs(C @ T.K_int.T)
-        return F, dF, K * (1.0 + 1e-9)
+        # two rigorous bounds of |F″| on the interval of length curv [s] (τ = 0 here):
+        # Σ|G|(|w| + |c|) + |K_int r̈|  and  |F″(0+)| + L Σ|G||λ||w|  (module docstring)
+        c = 2.0 * u2 / lam
+        w = lam * lam * q0 + lam * u0 + u1 + c
+        aw = np.abs(w)
+        K1 = (aw + np.abs(c)) @ np.abs(G).T + 2.0 * vv * vv * np.abs(C @ T.K_int.T)
+        F2 = ((w - c) @ G.T).real - 2.0 * vv * vv * (C @ T.K_int.T)
+        K2 = np.abs(F2) + curv[:, None] * (aw @ (np.abs(G) * np.abs(lam)[None, :]).T)
+        return F, dF, np.minimum(K1, K2) * (1.0 + 1e-9)
 
     def _search(self, ctx, sign, nn, cc, oo, tol, best, bt, bn):
         """Branch and bound over candidate (interval nn, case cc, output oo) triples:
@@ -505,7 +561,7 @@ class ProfileEvent:
         nb_, cb_ = nn, cc
         L = (self._dX[nn]) / v[cc]
         ar = np.arange(nn.size)
-        F0, dF0, K0 = self._eval(ctx, q0b, nn, cc, np.zeros(nn.size), curv=True)
+        F0, dF0, K0 = self._eval(ctx, q0b, nn, cc, np.zeros(nn.size), curv=L)
         F1, dF1 = self._eval(ctx, q0b, nn, cc, L)
         fa, ga = sign * F0[ar, oo], sign * dF0[ar, oo]
         fb, gb = sign * F1[ar, oo], sign * dF1[ar, oo]
@@ -570,6 +626,12 @@ class ProfileEvent:
                     f"bisection levels ({ci.size} sub-intervals left); refused rather than "
                     "returning an unverified peak")
         return best, bt, bn
+
+
+def _runs(mask):
+    """[(start, stop), …] of the contiguous runs of True in a 1-D bool array."""
+    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
 def _one_blas_thread():

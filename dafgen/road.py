@@ -363,8 +363,20 @@ class RoadResponse(PotholeResponse):
             ext = w.extremes()
             c, off = w.after_terms()
             N, m, p = c.shape
-            fmax, tmax, fmin, tmin = _signed_extremes_any(c.reshape(-1, p), w.terms.lam,
-                                                          off.reshape(-1))
+            # after T_end, |F − offset| ≤ Σ|c| (τ ≥ 0): where offset ± Σ|c| cannot beat the
+            # window's extreme, the after-passage search is not needed for the event
+            # extremes (they are the window's); it runs only on the other rows
+            env = np.sum(np.abs(c), axis=-1)
+            need = ((off + env) > ext["window_max"]) | ((off - env) < ext["window_min"])
+            fmax = np.full(N * m, -np.inf)
+            fmin = np.full(N * m, np.inf)
+            tmax = np.zeros(N * m)
+            tmin = np.zeros(N * m)
+            rows = np.flatnonzero(need.ravel())
+            if rows.size:
+                r_ = _signed_extremes_any(c.reshape(-1, p)[rows], w.terms.lam,
+                                          off.reshape(-1)[rows])
+                fmax[rows], tmax[rows], fmin[rows], tmin[rows] = r_
             t_end = w.end_time()[:, None]
             after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
                          min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
