@@ -417,7 +417,8 @@ class ProfileEvent:
         scale = np.maximum(np.max(top, axis=1), -np.min(bot, axis=1))  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
         ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
-        self._last_ctx = ctx  # (the last chunk: for inspection)
+        self._last_ctx = ctx  # (the last chunk: for inspection and the tests)
+        self._last_bounds = (hi - top, bot - lo)  # K L²/8 per interval (both signs)
         kinds = [("passage", _runs(on >= 0)), ("free", _runs(on < 0))]
         X = self._X
         for sign, name, ends, bnd, is_a in ((1.0, "max", top, hi, top_a),

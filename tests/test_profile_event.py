@@ -141,3 +141,39 @@ def test_engine_choice_and_refusals():
         traverse(qc, road, 10.0, engine="profile")
     with pytest.raises(ValueError, match="engine must be 'auto', 'general' or 'profile'"):
         traverse(qc, prof, 10.0, engine="fast")
+
+
+@pytest.mark.parametrize("vehicle, footprint", [("quarter_car", None), ("half_car", None),
+                                                ("quarter_car", 0.2), ("half_car", 0.15)])
+def test_curvature_bound_holds(vehicle, footprint):
+    """The per-interval bound K ≥ |F″| that the pruning relies on: F″ measured by central
+    differences of the exact F′ at 41 points inside every interval (tire damping for the
+    quarter-car, quadratic pieces with a footprint), never above K (1e-6 slack for the
+    difference quotient)."""
+    rng = np.random.default_rng(21)
+    prof = random_profile(rng, 60, 0.9, 0.02, end=0.004)
+    veh = getattr(models, vehicle)()
+    v = np.array([2.5, 8.0, 27.0])
+    res = traverse(veh, prof, v, footprint=footprint)
+    w = res._whole()
+    w.extremes()
+    ctx = w._last_ctx
+    bump_hi, bump_lo = w._last_bounds
+    n = w._dX.size
+    for c in range(v.size):
+        L = w._dX / v[c]
+        K = bump_hi[:, :, c] * 8.0 / (L * L)[None, :]  # (m, n)
+        assert np.allclose(bump_hi[:, :, c], bump_lo[:, :, c])
+        nn = np.repeat(np.arange(n), 41)
+        frac = np.tile(np.linspace(0.02, 0.98, 41), n)
+        cc = np.full(nn.size, c)
+        q0 = w._state(ctx, nn, cc)
+        d = 1e-4 * L[nn]
+        tau = frac * L[nn]
+        _, dF1 = w._eval(ctx, q0, nn, cc, tau + d)
+        _, dF0 = w._eval(ctx, q0, nn, cc, tau - d)
+        F2 = np.abs(dF1 - dF0) / (2 * d)[:, None]  # (samples, m)
+        Kn = K.T[nn]
+        assert np.all(F2 <= Kn * (1 + 1e-6) + 1e-9 * np.max(Kn)), np.max(F2 / Kn)
+        # and not vacuous: the bound is within a modest factor of the true |F″| somewhere
+        assert np.max(F2 / Kn) > 0.2
