@@ -56,7 +56,7 @@ from dafgen.profile import _z_phi2, _z_phi3
 
 __all__ = ["ProfileEvent", "profile_only"]
 
-_CHUNK_BYTES = 48 * 2 ** 20  # node states (complex) per speed chunk
+_CHUNK_BYTES = 48 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints)
 _STEP_ULPS = 8  # step lengths equal to within this many ulp of the road length are merged
 _DROP = 1e-14  # intervals shorter than this × the road length are merged (as WholeEvent)
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
@@ -230,7 +230,9 @@ class ProfileEvent:
             out["after_c"] = np.zeros((N, m, p), dtype=complex)
             out["after_offset"] = np.zeros((N, m))
             ne = self._X.size
-            per_speed = 16 * p * (ne + 2 * self._steps.size)
+            # per speed: node values, bounds and the end-of-chunk temporaries (6 m reals per
+            # node), checkpoints and step tables (complex per mode)
+            per_speed = 48 * m * ne + 16 * p * (ne // _CHECK + 1 + 4 * self._steps.size)
             chunk = max(1, min(N, int(_CHUNK_BYTES // per_speed)))
             with _one_blas_thread():
                 for s0 in range(0, N, chunk):
@@ -350,17 +352,16 @@ class ProfileEvent:
         Bn = max(Jc, min(256, (1 << 21) // max(1, 16 * Nc * p)) // Jc * Jc)
         nb = (n + Bn - 1) // Bn
         cps = np.empty(((n + Jc - 1) // Jc, Nc, p), dtype=complex)  # q every Jc nodes
-        hi = np.empty((m, n, Nc))  # max(F_a, F_b) + K L²/8
-        lo = np.empty((m, n, Nc))  # min(F_a, F_b) − K L²/8
-        top = np.empty((m, n, Nc))  # max(F_a, F_b)
-        bot = np.empty((m, n, Nc))  # min(F_a, F_b)
-        top_a = np.empty((m, n, Nc), dtype=bool)  # the max is F_a (else F_b)
-        bot_a = np.empty((m, n, Nc), dtype=bool)
+        Fn = np.empty((m, n + 1, Nc))  # Re(G q) − K_int r at every node (continuous)
+        bump = np.empty((m, n, Nc))  # K L²/8 per interval
+        Dn = np.concatenate([tab["Da0"], tab["Db0"][:, -1:]], axis=1)  # −K_int r, nodes
+        damped = bool(np.any(T.C_int != 0))
         q = np.zeros((Nc, p), dtype=complex)
         st = self._step_of
         uniform = self._steps.size == 1
         tmp = np.empty((Nc, p), dtype=complex)
         buf = np.empty((Bn + 1, Nc, p), dtype=complex)
+        iv2 = 1.0 / (v * v)
         for b in range(nb):
             k0 = b * Bn
             k1 = min(n, k0 + Bn)
@@ -382,51 +383,57 @@ class ProfileEvent:
             flat = bq.reshape((nk + 1) * Nc, p).view(float)
             FG = (RG @ flat.T).reshape(3 * m, nk + 1, Nc)
             sl = slice(k0, k1)
-            Fa = FG[:m, :-1] + tab["Da0"][:, sl, None] + vb * tab["Da1"][:, sl, None]
-            Fb = FG[:m, 1:] + tab["Db0"][:, sl, None] + vb * tab["Db1"][:, sl, None]
-            np.maximum(Fa, Fb, out=top[:, sl])
-            np.minimum(Fa, Fb, out=bot[:, sl])
-            np.greater_equal(Fa, Fb, out=top_a[:, sl])
-            np.less_equal(Fa, Fb, out=bot_a[:, sl])
+            np.add(FG[:m], Dn[:, k0:k1 + 1, None], out=Fn[:, k0:k1 + 1])
             # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
-            # exact at every Jc-th node, then carried with the rigorous jump bounds
+            # exact at every Jc-th node, then carried with the rigorous jump bounds (the
+            # largest carried value of a checkpoint group serves the whole group)
             F2 = FG[2 * m:, :-1]
             F2 += tab["T2a"][:, sl, None]
             F2 += vb * tab["T2b"][:, sl, None]
             if quad:
                 F2 += v2 * tab["T2c"][:, sl, None]
-            K = np.abs(F2)
+            out_b = bump[:, sl]
+            np.abs(F2, out=out_b)
+            out_b *= (1.0 + 1e-9) / 8.0 * iv2
+            out_b *= (dX[sl] * dX[sl])[None, :, None]
             rows = np.arange(k0, k1, Jc)
-            Wc = (coefs[rows] @ Vf).view(complex).reshape(rows.size, Nc, p)
+            ng = rows.size
+            Wc = (coefs[rows] @ Vf).view(complex).reshape(ng, Nc, p)
             Wc += lam * lam * bq[0:nk:Jc]
-            Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, rows.size, Nc)
-            g = (np.arange(k0, k1) // Jc) - k0 // Jc  # checkpoint of each interval
-            cj1 = tab["CJ1"][:, sl] - tab["CJ1"][:, rows][:, g]
-            cj2 = tab["CJ2"][:, sl] - tab["CJ2"][:, rows][:, g]
-            Sv = Scp[:, g] / vb  # S/v, × ΔX gives τ·S at the interval's end
-            Sv += cj1[:, :, None]
-            Sv += vb * cj2[:, :, None]
-            Sv *= dX[None, sl, None]
-            K += Sv
-            K *= (1.0 + 1e-9) * (dX[sl] * dX[sl] / 8.0)[None, :, None]
-            K /= v2
-            np.add(top[:, sl], K, out=hi[:, sl])
-            np.subtract(bot[:, sl], K, out=lo[:, sl])
+            Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
+            lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
+            Scp += vb * (tab["CJ1"][:, lastg] - tab["CJ1"][:, rows])[:, :, None]
+            Scp += v2 * (tab["CJ2"][:, lastg] - tab["CJ2"][:, rows])[:, :, None]
+            # τ S L²/8 with τ ≤ L = ΔX/v: (1 + 1e-9) S ΔX³/(8 v³), ΔX the group's largest
+            dmax = np.maximum.reduceat(dX[sl], rows - k0)
+            Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 3)[None, :, None] * (iv2 / v)
+            full = (nk // Jc) * Jc
+            if full:
+                ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
+                ob += Scp[:, :full // Jc, None, :]
+            if full < nk:
+                out_b[:, full:] += Scp[:, -1:, :]
         q_end = q
         on = self._on
+        if damped:  # F jumps by −C_int Δṙ at a node: the one-sided values per interval
+            Fa = Fn[:, :-1] + vb * tab["Da1"][:, :, None]
+            Fb = Fn[:, 1:] + vb * tab["Db1"][:, :, None]
+        else:
+            Fa, Fb = Fn[:, :-1], Fn[:, 1:]
+        top = np.maximum(Fa, Fb)
+        bot = np.minimum(Fa, Fb)
         scale = np.maximum(np.max(top, axis=1), -np.min(bot, axis=1))  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
         ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
         self._last_ctx = ctx  # (the last chunk: for inspection and the tests)
-        self._last_bounds = (hi - top, bot - lo)  # K L²/8 per interval (both signs)
+        self._last_bounds = (bump, bump)  # K L²/8 per interval (both signs)
         kinds = [("passage", _runs(on >= 0)), ("free", _runs(on < 0))]
         X = self._X
-        for sign, name, ends, bnd, is_a in ((1.0, "max", top, hi, top_a),
-                                            (-1.0, "min", bot, lo, bot_a)):
-            res = {}
+        combos = []  # (sign, name, kind): one search group each
+        g_best, g_bt, g_bn, cand_all = [], [], [], []
+        for sign, name, ends in ((1.0, "max", top), (-1.0, "min", bot)):
             for kind, runs in kinds:
                 if not runs:
-                    res[kind] = None
                     continue
                 best = np.full((m, Nc), -np.inf)
                 bn = np.zeros((m, Nc), dtype=int)
@@ -437,23 +444,36 @@ class ProfileEvent:
                     better = val > best
                     best = np.where(better, val, best)
                     bn = np.where(better, r0 + j, bn)
-                ia = np.take_along_axis(is_a, bn[:, None, :], 1)[:, 0]
+                fa_ = np.take_along_axis(Fa, bn[:, None, :], 1)[:, 0]
+                fb_ = np.take_along_axis(Fb, bn[:, None, :], 1)[:, 0]
+                ia = sign * fa_ >= sign * fb_
                 bt = np.where(ia, X[bn], X[bn + 1]) / v[None, :]
-                oo_l, ii_l, cc_l = [], [], []
+                gi = len(combos)
+                combos.append((sign, name, kind))
                 for r0, r1 in runs:
+                    # sup of ±F on the interval ≤ its end value + K L²/8 (the chord bound)
+                    thr = (best + tol)[:, None, :]
                     if sign > 0:
-                        cand = bnd[:, r0:r1] > (best + tol)[:, None, :]
+                        cand = ends[:, r0:r1] + bump[:, r0:r1] > thr
                     else:
-                        cand = bnd[:, r0:r1] < (-best - tol)[:, None, :]
+                        cand = bump[:, r0:r1] - ends[:, r0:r1] > thr
                     oo, ii, cc = np.nonzero(cand)
-                    oo_l.append(oo)
-                    ii_l.append(ii + r0)
-                    cc_l.append(cc)
-                oo, ii, cc = (np.concatenate(x) for x in (oo_l, ii_l, cc_l))
-                best, bt, bn = best.T.copy(), bt.T.copy(), bn.T.copy()  # (Nc, m)
-                if oo.size:
-                    best, bt, bn = self._search(ctx, sign, ii, cc, oo, tol[cc], best, bt, bn)
-                res[kind] = (best, bt, bn)
+                    cand_all.append((np.full(oo.size, gi), oo, ii + r0, cc))
+                g_best.append(best.T.copy())
+                g_bt.append(bt.T.copy())
+                g_bn.append(bn.T.copy())
+        best_g, bt_g, bn_g = np.stack(g_best), np.stack(g_bt), np.stack(g_bn)  # (G, Nc, m)
+        if cand_all:
+            gg, oo, ii, cc = (np.concatenate(x) for x in zip(*cand_all))
+            if oo.size:
+                sg = np.array([c[0] for c in combos])[gg]
+                best_g, bt_g, bn_g = self._search(ctx, gg, sg, ii, cc, oo, tol[cc], best_g,
+                                                  bt_g, bn_g)
+        results = {}
+        for gi, (_sign, name, kind) in enumerate(combos):
+            results[(name, kind)] = (best_g[gi], bt_g[gi], bn_g[gi])
+        for sign, name in ((1.0, "max"), (-1.0, "min")):
+            res = {kind: results.get((name, kind)) for kind in ("passage", "free")}
             pas, fre = res["passage"], res["free"]
             if pas is not None:
                 out["passage_" + name][cases] = sign * pas[0]
@@ -551,10 +571,11 @@ class ProfileEvent:
         K2 = np.abs(F2) + curv[:, None] * (aw @ (np.abs(G) * np.abs(lam)[None, :]).T)
         return F, dF, np.minimum(K1, K2) * (1.0 + 1e-9)
 
-    def _search(self, ctx, sign, nn, cc, oo, tol, best, bt, bn):
-        """Branch and bound over candidate (interval nn, case cc, output oo) triples:
+    def _search(self, ctx, gg, sign, nn, cc, oo, tol, best, bt, bn):
+        """Branch and bound over candidate (interval nn, case cc, output oo) triples of
+        search groups gg (one per sign × passage/free; ``sign`` ±1 per candidate):
         bisection with the interior bound, plus the regula-falsi root of f′ where it
-        changes sign from + to −. ``best``, ``bt``, ``bn`` (Nc, m) are updated and
+        changes sign from + to −. ``best``, ``bt``, ``bn`` (G, Nc, m) are updated and
         returned."""
         X = self._X
         v = ctx["v"]
@@ -566,6 +587,7 @@ class ProfileEvent:
         F1, dF1 = self._eval(ctx, q0b, nn, cc, L)
         fa, ga = sign * F0[ar, oo], sign * dF0[ar, oo]
         fb, gb = sign * F1[ar, oo], sign * dF1[ar, oo]
+        sg = sign
         K = K0[ar, oo]
         ci = ar.copy()  # candidate id (into q0b, nb_, cb_)
         a = np.zeros(nn.size)
@@ -574,8 +596,9 @@ class ProfileEvent:
         bt = bt.copy()
         bn = bn.copy()
         U = _interior_bound(fa, ga, fb, gb, K, b - a)
-        keep = U > best[cc, oo] + tol
+        keep = U > best[gg, cc, oo] + tol
         ci, oo, K, tol = ci[keep], oo[keep], K[keep], tol[keep]
+        gg, sg = gg[keep], sg[keep]
         a, b, fa, ga, fb, gb = a[keep], b[keep], fa[keep], ga[keep], fb[keep], gb[keep]
         for _level in range(_LEVELS):
             if ci.size == 0:
@@ -589,24 +612,28 @@ class ProfileEvent:
             cw = ci[who]
             F, dF = self._eval(ctx, q0b[cw], nb_[cw], cb_[cw], pts)
             ow = oo[who]
-            fval = sign * F[np.arange(who.size), ow]
-            gval = sign * dF[np.arange(who.size), ow]
+            gw = gg[who]
+            fval = sg[who] * F[np.arange(who.size), ow]
+            gval = sg[who] * dF[np.arange(who.size), ow]
             tval = X[nb_[cw]] / v[cb_[cw]] + pts
             c_w = cb_[cw]
-            order = np.lexsort((fval, ow, c_w))
-            c_s, o_s = c_w[order], ow[order]
-            last = np.r_[(c_s[1:] != c_s[:-1]) | (o_s[1:] != o_s[:-1]), True]
+            order = np.lexsort((fval, ow, c_w, gw))
+            g_s, c_s, o_s = gw[order], c_w[order], ow[order]
+            last = np.r_[(g_s[1:] != g_s[:-1]) | (c_s[1:] != c_s[:-1]) |
+                         (o_s[1:] != o_s[:-1]), True]
             pick = order[last]
-            pc, po = c_w[pick], ow[pick]
-            better = fval[pick] > best[pc, po]
-            pc, po, pk = pc[better], po[better], pick[better]
-            best[pc, po] = fval[pk]
-            bt[pc, po] = tval[pk]
-            bn[pc, po] = nb_[cw][pk]
+            pg, pc, po = gw[pick], c_w[pick], ow[pick]
+            better = fval[pick] > best[pg, pc, po]
+            pg, pc, po, pk = pg[better], pc[better], po[better], pick[better]
+            best[pg, pc, po] = fval[pk]
+            bt[pg, pc, po] = tval[pk]
+            bn[pg, pc, po] = nb_[cw][pk]
             # split at the midpoint
             fm, gm = fval[:ci.size], gval[:ci.size]
             ci2 = np.concatenate([ci, ci])
             oo2 = np.concatenate([oo, oo])
+            gg2 = np.concatenate([gg, gg])
+            sg2 = np.concatenate([sg, sg])
             K2 = np.concatenate([K, K])
             tol2 = np.concatenate([tol, tol])
             a2 = np.concatenate([a, mid])
@@ -616,8 +643,9 @@ class ProfileEvent:
             fb2 = np.concatenate([fm, fb])
             gb2 = np.concatenate([gm, gb])
             U = _interior_bound(fa2, ga2, fb2, gb2, K2, b2 - a2)
-            keep = (U > best[cb_[ci2], oo2] + tol2) & (b2 > a2)
+            keep = (U > best[gg2, cb_[ci2], oo2] + tol2) & (b2 > a2)
             ci, oo, K, tol = ci2[keep], oo2[keep], K2[keep], tol2[keep]
+            gg, sg = gg2[keep], sg2[keep]
             a, b, fa, ga, fb, gb = a2[keep], b2[keep], fa2[keep], ga2[keep], fb2[keep], \
                 gb2[keep]
         else:
