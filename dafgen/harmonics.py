@@ -1,7 +1,8 @@
 """Extremes of sums of decaying harmonics, F(τ) = offset + Re Σ_k c_k e^{λ_k τ}, τ ≥ 0.
 
 Used after the last exit (τ from T_p, the harmonic form of Section 5) and on any stretch of
-free vibration. Units: F in N, τ in s, λ in rad/s (Re λ < 0).
+free vibration. Units: F in N, τ in s, λ in rad/s (Re λ < 0; Re λ = 0, undamped, on finite
+stretches 0 ≤ τ ≤ tau_max only).
 
 The search, per row of c (one case):
 
@@ -54,13 +55,16 @@ def signed_extremes(c, lam, offset=None, tau_max=None, chunk=2048, floor_hi=None
     lam = np.asarray(lam, dtype=complex)
     if c.ndim != 2 or c.shape[1] != lam.size:
         raise ValueError(f"c must be (N, {lam.size}); got {c.shape}")
-    if np.any(lam.real >= 0):
-        raise ValueError("every λ must have Re λ < 0 (decaying harmonics)")
     N = c.shape[0]
     off = np.zeros(N) if offset is None else np.broadcast_to(
         np.asarray(offset, dtype=float), (N,)).copy()
     tmx = np.full(N, np.inf) if tau_max is None else np.broadcast_to(
         np.asarray(tau_max, dtype=float), (N,)).copy()
+    if np.any(lam.real > 0):
+        raise ValueError("every λ must have Re λ ≤ 0 (decaying or undamped harmonics)")
+    if np.any(lam.real == 0) and not np.all(np.isfinite(tmx)):
+        raise ValueError("an undamped harmonic (Re λ = 0) never decays: its extremes need a "
+                         "finite tau_max (the envelope bound cannot end the search)")
     flo_hi = np.full(N, -np.inf) if floor_hi is None else np.broadcast_to(
         np.asarray(floor_hi, dtype=float), (N,))
     flo_lo = np.full(N, np.inf) if floor_lo is None else np.broadcast_to(

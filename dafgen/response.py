@@ -52,7 +52,7 @@ def resolve_shape(shape, need=("phi",)):
     return shape
 
 
-_BLOCK = 32768  # harmonics per block in harmonic_peak (temporaries stay in cache)
+_BLOCK = 131072  # harmonics per block in harmonic_peak (temporaries stay in L2 cache)
 
 
 def harmonic_peak(c, lam):
@@ -225,7 +225,12 @@ class PotholeResponse:
         GD = vehicle.GD(self.speed)
         aPhi = Phi * (-self.depth)[..., None]  # a·Φ, batch + (p,), a = −depth
         c = GD * aPhi[..., None, :]
-        if not np.all(np.isfinite(c)):
+        # c is finite when both factors are and their magnitudes cannot overflow the product
+        # (checking the factors costs far less than a pass over c); otherwise c itself
+        cheap_ok = (np.all(np.isfinite(GD)) and np.all(np.isfinite(aPhi))
+                    and float(np.max(np.abs(GD), initial=0.0))
+                    * float(np.max(np.abs(aPhi), initial=0.0)) < 1e300)
+        if not cheap_ok and not np.all(np.isfinite(c)):
             bad = np.argwhere(~np.isfinite(np.broadcast_to(c, self.batch_shape + c.shape[-2:])))
             k = tuple(bad[0][:-2])
             b_k = np.broadcast_to(self.width, self.batch_shape)[k].item()
@@ -359,16 +364,7 @@ class PotholeResponse:
         if "event" not in self._cache:
             w = self._whole()
             _check_event_samples(w)
-            try:
-                ext = w.extremes()
-            except ValueError as exc:
-                if np.all(w.terms.lam.real < 0):
-                    raise
-                raise ValueError(
-                    "whole-event peaks are not available for this vehicle: it has an undamped "
-                    "mode (Re λ = 0) and the search between contacts needs decaying "
-                    f"harmonics ({exc}); amplitudes, phases, force(t) and total_peak (the sum "
-                    "bound) are available") from None
+            ext = w.extremes()  # (undamped modes: stretches between contacts are finite)
             c, off = w.after_terms()
             N, m, p = c.shape
             # the window's extremes are floors: after T_p only a better value must be exact
@@ -513,27 +509,68 @@ class PotholeResponse:
         return self.max_load / self._static()
 
 
+_UNDAMPED_TAIL = 1e-13
+"""With undamped and damped modes together, the damped part is followed until its envelope
+is below this fraction of |offset| + Σ|c| (then only the undamped sum bound remains)."""
+
+
 def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
     """signed_extremes, extended to undamped (Re λ = 0) modes over the infinite horizon.
+    ``floor_hi``, ``floor_lo``: as in :func:`dafgen.harmonics.signed_extremes`.
 
-    With an undamped mode the sum never decays, so its sup over t ≥ 0 is taken as the
-    **sum bound**: fmax = offset + Σ_j |c_j|, fmin = offset − Σ_j |c_j|, time inf (the bound
-    is approached, not attained, when the undamped frequencies are rationally independent;
-    it is an upper bound in every case). With a single mode it is exact and attained
-    (harmonic_peak gives the time).
+    With undamped modes only, the sum never decays and its sup over t ≥ 0 is the **sum
+    bound**: fmax = offset + Σ_j |c_j|, fmin = offset − Σ_j |c_j|, time inf: approached as
+    t → ∞ (not attained) when the undamped frequencies are rationally independent
+    (Kronecker: the phases come arbitrarily close to alignment), an upper bound in every
+    case. With a single mode it is exact and attained (harmonic_peak gives the time).
+
+    With undamped AND damped modes, the whole sum is searched on 0 ≤ τ ≤ τ* by
+    signed_extremes (finite horizon), τ* the time at which the damped envelope Σ_d |c_d|
+    e^{α_d τ} has fallen below _UNDAMPED_TAIL·(|offset| + Σ|c|); beyond τ* the sup is at most
+    offset + Σ_undamped |c| + that envelope, and that bound is approached as t → ∞ under
+    the same condition as above. The larger of the two (time inf for the bound) is returned,
+    so the result is the supremum to ≤ 1e-13 relative (an upper bound within that if the
+    frequencies are rationally dependent).
     """
     lam = np.asarray(lam, dtype=complex)
     N, p = c.shape
     off = np.zeros(N) if offset is None else np.asarray(offset, dtype=float).reshape(N)
+    if np.any(lam.real > 0):
+        raise ValueError("every eigenvalue must have Re λ ≤ 0 (a growing mode has no peak)")
     if np.all(lam.real < 0):
         return signed_extremes(c, lam, off, floor_hi=floor_hi, floor_lo=floor_lo)
     if p == 1:
         pk, tk = harmonic_peak(c, lam)
         pk, tk = pk.reshape(N), tk.reshape(N)
         return off + pk, tk, off - pk, tk + np.pi / abs(lam[0].imag)
-    bound = np.sum(np.abs(c), axis=1)
+    und = lam.real == 0
+    absc = np.abs(c)
     inf = np.full(N, np.inf)
-    return off + bound, inf, off - bound, inf
+    if np.all(und):
+        bound = np.sum(absc, axis=1)
+        return off + bound, inf, off - bound, inf
+    ad = -lam.real[~und]  # > 0
+    cd = absc[:, ~und]
+    scale = np.abs(off) + np.sum(absc, axis=1)
+    with np.errstate(divide="ignore"):
+        tk = np.log(np.maximum(cd * ad.size / np.maximum(_UNDAMPED_TAIL * scale, 1e-300)[:, None],
+                               1.0)) / ad
+    tau_star = np.max(tk, axis=1)
+    need = float(np.max(tau_star)) * 16 * float(np.max(np.abs(lam))) / (2 * np.pi)
+    if need > 2e7:
+        raise ValueError(
+            f"an undamped mode next to a lightly damped one (slowest decay Re λ = "
+            f"{-float(np.min(ad)):.3g} 1/s): the damped part must be followed for "
+            f"{float(np.max(tau_star)):.3g} s ({need:.3g} samples) before only the undamped "
+            "sum bound remains; refused rather than returning a bound as the peak")
+    fmax, tmax, fmin, tmin = signed_extremes(c, lam, off, tau_max=tau_star,
+                                             floor_hi=floor_hi, floor_lo=floor_lo)
+    tail = np.sum(absc[:, und], axis=1) + np.sum(
+        cd * np.exp(-ad * tau_star[:, None]), axis=1)
+    hi, lo = off + tail, off - tail
+    use_hi, use_lo = hi > fmax, lo < fmin
+    return (np.where(use_hi, hi, fmax), np.where(use_hi, inf, tmax),
+            np.where(use_lo, lo, fmin), np.where(use_lo, inf, tmin))
 
 
 def total_peak(c, lam, chunk=None):

@@ -64,7 +64,7 @@ def test_real_modes_and_bad_input():
     # dense sampling is a bound from below for the max, within its step error
     assert F.max() - 1e-14 <= fmax[0] <= F.max() + 1e-9
     assert fmin[0] == pytest.approx(F.min(), rel=1e-12)  # the minimum is at t = 0
-    with pytest.raises(ValueError, match="Re λ < 0"):
+    with pytest.raises(ValueError, match="Re λ ≤ 0"):
         signed_extremes(c, np.array([1.0 + 1j, -1.0]))
     with pytest.raises(ValueError, match="must be"):
         signed_extremes(np.ones((2, 3)), lam)
