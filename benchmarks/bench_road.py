@@ -7,16 +7,22 @@ walk heights, fixed seed):
    complex ``np.exp`` per (γ, sample) (the least a direct sum would cost) and against one
    ``np.exp`` per γ;
 2. Φ(γ, ξ_k) at every sample (``phi_nodes``) for the same γ;
-3. the whole-event ``event_peak`` (dafgen.road.traverse → dafgen.event) for
-   ``--event-speeds`` speeds, seconds per speed, extrapolated to 1e4 speeds (the issue's
-   target is ≤ 2 s for 1e4 speeds), against whole-event time integration of the same
-   profile at one speed (``dafgen.simulate``, DOP853 rtol 1e-12, restarted at every sample);
+3. the whole-event ``event_peak`` with the loads (``lift_off``) by ``dafgen.road.traverse``,
+   which for a road of profiles runs the node march of ``dafgen.profile_event``, for
+   ``--event-speeds`` speeds (default 1e4, the issue's target is ≤ 2 s), wall and CPU
+   seconds; against the general engine (``engine="general"``, dafgen.event.WholeEvent) on
+   ``--general-speeds`` of those speeds in the same run (seconds per speed, the ratio, and
+   the largest relative difference of event_peak, max_load, min_load); and against
+   whole-event time integration of the same profile at one speed (``dafgen.simulate``,
+   DOP853 rtol 1e-12, restarted at every sample);
 4. the same with a 0.25 m footprint (moving average, piecewise quadratic);
+   4b. the same profile resampled at unequal spacing (2000 samples, spacing 15–35 mm):
+   every step length distinct, the march's slow path (``--event-speeds``/50 speeds);
 5. a Road of 10 library features (cosine, half-sine, triangle, trapezoid, poly4 in turn,
    depths 1–3 cm, widths 0.3–1.2 m, 8 m apart) for ``--road-speeds`` speeds, seconds per
    speed extrapolated to 1e4 speeds (the issue's target is ≤ 1 s for 1e4 speeds).
 
-Run: ``python benchmarks/bench_road.py [--speeds N] [--event-speeds N]``.
+Run: ``python benchmarks/bench_road.py [--speeds N] [--event-speeds N] [--general-speeds N]``.
 """
 
 from __future__ import annotations
@@ -36,6 +42,15 @@ from dafgen.road import Road, traverse  # noqa: E402
 from dafgen.simulation import simulate  # noqa: E402
 
 
+def uneven(prof):
+    """The profile resampled at unequal spacing (15–35 mm, fixed seed), 2000 samples."""
+    rng = np.random.default_rng(7)
+    x = np.cumsum(rng.uniform(0.015, 0.035, len(prof)))
+    x = x - x[0]
+    x = x * (prof.width / x[-1])
+    return Profile.from_samples(x, prof.height(x) - prof.z[0])
+
+
 def best_of(fn, repeat=3):
     out = []
     for _ in range(repeat):
@@ -48,7 +63,8 @@ def best_of(fn, repeat=3):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speeds", type=int, default=10_000)
-    ap.add_argument("--event-speeds", type=int, default=10)
+    ap.add_argument("--event-speeds", type=int, default=10_000)
+    ap.add_argument("--general-speeds", type=int, default=10)
     ap.add_argument("--road-speeds", type=int, default=50)
     args = ap.parse_args()
     hc = models.half_car()
@@ -75,15 +91,37 @@ def main():
           f"(measured on {n_nodes} speeds, extrapolated)")
 
     ve = np.linspace(5.0, 35.0, args.event_speeds)
-    t_ev = best_of(lambda: traverse(hc, prof, ve).event_peak, repeat=1)
-    per = t_ev / ve.size
     t_sim = best_of(lambda: simulate(hc, prof, -1.0, prof.width, 15.0, t_after=1.0,
                                      t_event=np.linspace(0, prof.width / 15 + 1.5, 2001)),
                     repeat=1)
-    print(f"3. event_peak: {per:.3f} s per speed → {per * 1e4:.0f} s for 1e4 speeds "
-          f"(target 2 s); time integration {t_sim:.2f} s per speed: {t_sim / per:.1f} × faster")
-    t_fp = best_of(lambda: traverse(hc, prof, ve, footprint=0.25).event_peak, repeat=1)
-    print(f"4. with a 0.25 m footprint: {t_fp / ve.size:.3f} s per speed")
+    for label, road, fp, speeds in (("3. event_peak", prof, None, ve),
+                                    ("4. with a 0.25 m footprint", prof, 0.25, ve),
+                                    ("4b. unequal spacing", uneven(prof), None,
+                                     ve[::50])):
+        vs = speeds
+        vgs = vs[np.linspace(0, vs.size - 1, min(args.general_speeds, vs.size)).astype(int)]
+        c0, w0 = time.process_time(), time.perf_counter()
+        fast = traverse(hc, road, vs, footprint=fp)
+        ep, lo = fast.event_peak, fast.lift_off
+        w1, c1 = time.perf_counter(), time.process_time()
+        g0 = time.perf_counter()
+        gen = traverse(hc, road, vgs, footprint=fp, engine="general")
+        gp = gen.event_peak
+        g1 = time.perf_counter()
+        per_g = (g1 - g0) / vgs.size
+        sel = np.searchsorted(vs, vgs)
+        diff = max(float(np.max(np.abs(gp / ep[sel] - 1))),
+                   float(np.max(np.abs(gen.max_load / fast.max_load[sel] - 1))),
+                   float(np.max(np.abs(gen.min_load - fast.min_load[sel]))
+                         / np.max(np.abs(gen.min_load))))
+        assert np.array_equal(gen.lift_off, lo[sel])
+        per_f = (w1 - w0) / vs.size
+        print(f"{label} ({fast.engine} engine): {vs.size} speeds in {w1 - w0:.2f} s wall, "
+              f"{c1 - c0:.2f} s CPU ({per_f * 1e3:.2f} ms per speed; target 2 s for 1e4); "
+              f"general engine {per_g * 1e3:.1f} ms per speed ({vgs.size} speeds, same run): "
+              f"{per_g / per_f:.0f} × faster, largest relative difference {diff:.1e}"
+              + (f"; time integration {t_sim:.2f} s per speed: {t_sim / per_f:.0f} × faster"
+                 if fp is None and label.startswith("3") else ""))
     names = ("cosine", "half_sine", "triangle", "trapezoid", "poly4")
     feats = [(4.0 + 8.0 * k, names[k % 5], 0.01 + 0.02 * k / 9, 0.3 + 0.1 * k)
              for k in range(10)]

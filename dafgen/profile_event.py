@@ -231,8 +231,9 @@ class ProfileEvent:
             out["after_offset"] = np.zeros((N, m))
             ne = self._X.size
             # per speed: node values, bounds and the end-of-chunk temporaries (6 m reals per
-            # node), checkpoints and step tables (complex per mode)
-            per_speed = 48 * m * ne + 16 * p * (ne // _CHECK + 1 + 4 * self._steps.size)
+            # node), checkpoints, step tables and forcing weights (complex per mode)
+            R = (3 if self._quad else 2) * m
+            per_speed = 48 * m * ne + 16 * p * (ne // _CHECK + 1 + (4 + R) * self._steps.size)
             chunk = max(1, min(N, int(_CHUNK_BYTES // per_speed)))
             with _one_blas_thread():
                 for s0 in range(0, N, chunk):
