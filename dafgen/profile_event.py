@@ -530,7 +530,8 @@ class ProfileEvent:
     def _eval(self, ctx, q0, nn, cc, tau, curv=False):
         """F and F′ (k, m) at τ [s] into interval nn (state q0 (k, p) at its start) for
         chunk-local cases cc; with ``curv`` = the intervals' lengths L [s] (and τ = 0) also
-        a rigorous bound K (k, m) of |F″| over each interval."""
+        rigorous bounds K ≥ |F″| and K3 ≥ |F‴| over each interval and F″(0+) (returns F,
+        F′, K, F″, K3); with ``curv=None`` (F, F′, F″) at τ."""
         T = self.terms
         lam = T.lam
         v = ctx["v"][cc]
@@ -560,6 +561,10 @@ class ProfileEvent:
         F = (q @ G.T).real - Rr @ T.K_int.T - vv * (Rp @ T.C_int.T)
         dq = lam * q + uq
         dF = (dq @ G.T).real - vv * (Rp @ T.K_int.T) - 2.0 * vv * vv * (C @ T.C_int.T)
+        if curv is None:  # also F″(τ) = Re Σ G (λq′ + u′) − K_int r̈
+            d2q = lam * dq + (u1 + 2.0 * u2 * Dt)
+            F2 = (d2q @ G.T).real - 2.0 * vv * vv * (C @ T.K_int.T)
+            return F, dF, F2
         if curv is False:
             return F, dF
         # two rigorous bounds of |F″| on the interval of length curv [s] (τ = 0 here):
@@ -569,8 +574,9 @@ class ProfileEvent:
         aw = np.abs(w)
         K1 = (aw + np.abs(c)) @ np.abs(G).T + 2.0 * vv * vv * np.abs(C @ T.K_int.T)
         F2 = ((w - c) @ G.T).real - 2.0 * vv * vv * (C @ T.K_int.T)
-        K2 = np.abs(F2) + curv[:, None] * (aw @ (np.abs(G) * np.abs(lam)[None, :]).T)
-        return F, dF, np.minimum(K1, K2) * (1.0 + 1e-9)
+        K3 = aw @ (np.abs(G) * np.abs(lam)[None, :]).T  # ≥ |F‴| on the interval
+        K2 = np.abs(F2) + curv[:, None] * K3
+        return F, dF, np.minimum(K1, K2) * (1.0 + 1e-9), F2, K3 * (1.0 + 1e-9)
 
     def _search(self, ctx, gg, sign, nn, cc, oo, tol, best, bt, bn):
         """Branch and bound over candidate (interval nn, case cc, output oo) triples of
@@ -584,12 +590,14 @@ class ProfileEvent:
         nb_, cb_ = nn, cc
         L = (self._dX[nn]) / v[cc]
         ar = np.arange(nn.size)
-        F0, dF0, K0 = self._eval(ctx, q0b, nn, cc, np.zeros(nn.size), curv=L)
+        F0, dF0, K0, F20, K30 = self._eval(ctx, q0b, nn, cc, np.zeros(nn.size), curv=L)
         F1, dF1 = self._eval(ctx, q0b, nn, cc, L)
         fa, ga = sign * F0[ar, oo], sign * dF0[ar, oo]
         fb, gb = sign * F1[ar, oo], sign * dF1[ar, oo]
+        ha = sign * F20[ar, oo]  # ±F″ at the sub-interval's start
         sg = sign
         K = K0[ar, oo]
+        K3 = K30[ar, oo]
         ci = ar.copy()  # candidate id (into q0b, nb_, cb_)
         a = np.zeros(nn.size)
         b = L.copy()
@@ -599,11 +607,26 @@ class ProfileEvent:
         U = _interior_bound(fa, ga, fb, gb, K, b - a)
         keep = U > best[gg, cc, oo] + tol
         ci, oo, K, tol = ci[keep], oo[keep], K[keep], tol[keep]
-        gg, sg = gg[keep], sg[keep]
+        gg, sg, K3, ha = gg[keep], sg[keep], K3[keep], ha[keep]
         a, b, fa, ga, fb, gb = a[keep], b[keep], fa[keep], ga[keep], fb[keep], gb[keep]
         for _level in range(_LEVELS):
             if ci.size == 0:
                 break
+            # strictly concave sub-intervals (±F″ ≤ ±F″(a) + K3 (b − a) < 0): the maximum is
+            # an end (counted) or the one root of F′ (solved by safeguarded Newton); done
+            conc = ha + K3 * (b - a) < 0.0
+            if np.any(conc):
+                k = np.flatnonzero(conc & (ga > 0) & (gb < 0))
+                if k.size:
+                    self._newton(ctx, q0b, nb_, cb_, ci[k], oo[k], gg[k], sg[k], a[k], b[k],
+                                 ga[k], gb[k], best, bt, bn)
+                live = ~conc
+                ci, oo, K, tol = ci[live], oo[live], K[live], tol[live]
+                gg, sg, K3, ha = gg[live], sg[live], K3[live], ha[live]
+                a, b, fa, ga, fb, gb = a[live], b[live], fa[live], ga[live], fb[live], \
+                    gb[live]
+                if ci.size == 0:
+                    break
             mid = 0.5 * (a + b)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rf = a + (b - a) * ga / (ga - gb)
@@ -611,7 +634,7 @@ class ProfileEvent:
             pts = np.concatenate([mid, rf[bracket]])
             who = np.concatenate([np.arange(ci.size), np.flatnonzero(bracket)])
             cw = ci[who]
-            F, dF = self._eval(ctx, q0b[cw], nb_[cw], cb_[cw], pts)
+            F, dF, F2 = self._eval(ctx, q0b[cw], nb_[cw], cb_[cw], pts, curv=None)
             ow = oo[who]
             gw = gg[who]
             fval = sg[who] * F[np.arange(who.size), ow]
@@ -631,10 +654,13 @@ class ProfileEvent:
             bn[pg, pc, po] = nb_[cw][pk]
             # split at the midpoint
             fm, gm = fval[:ci.size], gval[:ci.size]
+            hm = sg * F2[np.arange(ci.size), oo]
             ci2 = np.concatenate([ci, ci])
             oo2 = np.concatenate([oo, oo])
             gg2 = np.concatenate([gg, gg])
             sg2 = np.concatenate([sg, sg])
+            K32 = np.concatenate([K3, K3])
+            ha2 = np.concatenate([ha, hm])
             K2 = np.concatenate([K, K])
             tol2 = np.concatenate([tol, tol])
             a2 = np.concatenate([a, mid])
@@ -646,7 +672,7 @@ class ProfileEvent:
             U = _interior_bound(fa2, ga2, fb2, gb2, K2, b2 - a2)
             keep = (U > best[gg2, cb_[ci2], oo2] + tol2) & (b2 > a2)
             ci, oo, K, tol = ci2[keep], oo2[keep], K2[keep], tol2[keep]
-            gg, sg = gg2[keep], sg2[keep]
+            gg, sg, K3, ha = gg2[keep], sg2[keep], K32[keep], ha2[keep]
             a, b, fa, ga, fb, gb = a2[keep], b2[keep], fa2[keep], ga2[keep], fb2[keep], \
                 gb2[keep]
         else:
@@ -656,6 +682,55 @@ class ProfileEvent:
                     f"bisection levels ({ci.size} sub-intervals left); refused rather than "
                     "returning an unverified peak")
         return best, bt, bn
+
+    def _newton(self, ctx, q0b, nb_, cb_, ci, oo, gg, sg, a, b, ga, gb, best, bt, bn):
+        """The maximum of ±F on sub-intervals [a, b] where ±F is strictly concave and ±F′
+        goes from + to −: Newton on F′ with F″ exact, kept inside the bracket (bisection
+        otherwise), until the step is below 1e-13 of the interval or 30 iterations; the
+        value there updates ``best`` (in place)."""
+        X = self._X
+        v = ctx["v"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a + (b - a) * ga / (ga - gb)
+        x = np.where(np.isfinite(x) & (x > a) & (x < b), x, 0.5 * (a + b))
+        act = np.arange(ci.size)
+        for _ in range(30):
+            if act.size == 0:
+                break
+            c = ci[act]
+            F, dF, F2 = self._eval(ctx, q0b[c], nb_[c], cb_[c], x[act], curv=None)
+            r = np.arange(act.size)
+            o = oo[act]
+            g = sg[act] * dF[r, o]
+            h = sg[act] * F2[r, o]
+            right = g > 0
+            a[act] = np.where(right, x[act], a[act])
+            b[act] = np.where(right, b[act], x[act])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xn = x[act] - g / h
+            ok = np.isfinite(xn) & (xn > a[act]) & (xn < b[act])
+            xn = np.where(ok, xn, 0.5 * (a[act] + b[act]))
+            step = np.abs(xn - x[act])
+            x[act] = xn
+            done = (step <= 1e-13 * (X[nb_[ci[act]] + 1] - X[nb_[ci[act]]]) / v[cb_[ci[act]]]) | \
+                (g == 0)
+            act = act[~done]
+        c = ci
+        F, _ = self._eval(ctx, q0b[c], nb_[c], cb_[c], x)
+        f = sg * F[np.arange(c.size), oo]
+        tval = X[nb_[c]] / v[cb_[c]] + x
+        cw = cb_[c]
+        order = np.lexsort((f, oo, cw, gg))
+        g_s, c_s, o_s = gg[order], cw[order], oo[order]
+        last = np.r_[(g_s[1:] != g_s[:-1]) | (c_s[1:] != c_s[:-1]) | (o_s[1:] != o_s[:-1]),
+                     True]
+        pick = order[last]
+        pg, pc, po = gg[pick], cw[pick], oo[pick]
+        better = f[pick] > best[pg, pc, po]
+        pg, pc, po, pk = pg[better], pc[better], po[better], pick[better]
+        best[pg, pc, po] = f[pk]
+        bt[pg, pc, po] = tval[pk]
+        bn[pg, pc, po] = nb_[c][pk]
 
 
 def _runs(mask):
