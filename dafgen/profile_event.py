@@ -363,6 +363,7 @@ class ProfileEvent:
         tmp = np.empty((Nc, p), dtype=complex)
         buf = np.empty((Bn + 1, Nc, p), dtype=complex)
         iv2 = 1.0 / (v * v)
+        segs = []
         for b in range(nb):
             k0 = b * Bn
             k1 = min(n, k0 + Bn)
@@ -414,52 +415,72 @@ class ProfileEvent:
                 ob += Scp[:, :full // Jc, None, :]
             if full < nk:
                 out_b[:, full:] += Scp[:, -1:, :]
+            # per block and kind (passage/free): the best one-sided end values and the
+            # largest bounds, while the block is in cache
+            for r0, r1, kind in self._segments(k0, k1):
+                fa_ = Fn[:, r0:r1]
+                fb_ = Fn[:, r0 + 1:r1 + 1]
+                if damped:
+                    fa_ = fa_ + vb * tab["Da1"][:, r0:r1, None]
+                    fb_ = fb_ + vb * tab["Db1"][:, r0:r1, None]
+                tp = np.maximum(fa_, fb_)
+                bt_ = np.minimum(fa_, fb_)
+                jt = np.argmax(tp, axis=1)
+                jb = np.argmin(bt_, axis=1)
+                vt = np.take_along_axis(tp, jt[:, None], 1)[:, 0]
+                vb_ = np.take_along_axis(bt_, jb[:, None], 1)[:, 0]
+                bm = bump[:, r0:r1]
+                tp += bm
+                bt_ -= bm
+                segs.append((kind, r0, r1, jt + r0, jb + r0, vt, vb_,
+                             np.max(tp, axis=1), np.min(bt_, axis=1)))
         q_end = q
         on = self._on
-        if damped:  # F jumps by −C_int Δṙ at a node: the one-sided values per interval
-            Fa = Fn[:, :-1] + vb * tab["Da1"][:, :, None]
-            Fb = Fn[:, 1:] + vb * tab["Db1"][:, :, None]
-        else:
-            Fa, Fb = Fn[:, :-1], Fn[:, 1:]
-        top = np.maximum(Fa, Fb)
-        bot = np.minimum(Fa, Fb)
-        scale = np.maximum(np.max(top, axis=1), -np.min(bot, axis=1))  # (m, Nc)
+        # tolerance: 1e-13 of the case's max|F| over the nodes' one-sided values
+        scale = np.max([np.maximum(sg[5], -sg[6]) for sg in segs], axis=0)  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
         ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
         self._last_ctx = ctx  # (the last chunk: for inspection and the tests)
         self._last_bounds = (bump, bump)  # K L²/8 per interval (both signs)
-        kinds = [("passage", _runs(on >= 0)), ("free", _runs(on < 0))]
         X = self._X
         combos = []  # (sign, name, kind): one search group each
         g_best, g_bt, g_bn, cand_all = [], [], [], []
-        for sign, name, ends in ((1.0, "max", top), (-1.0, "min", bot)):
-            for kind, runs in kinds:
-                if not runs:
+        cidx = np.arange(Nc)[None, :]
+        for sign, name in ((1.0, "max"), (-1.0, "min")):
+            for kind in ("passage", "free"):
+                mine = [sg for sg in segs if sg[0] == kind]
+                if not mine:
                     continue
-                best = np.full((m, Nc), -np.inf)
-                bn = np.zeros((m, Nc), dtype=int)
-                for r0, r1 in runs:  # contiguous runs of intervals of this kind
-                    sub = ends[:, r0:r1]
-                    j = np.argmax(sub, axis=1) if sign > 0 else np.argmin(sub, axis=1)
-                    val = sign * np.take_along_axis(sub, j[:, None], 1)[:, 0]
-                    better = val > best
-                    best = np.where(better, val, best)
-                    bn = np.where(better, r0 + j, bn)
-                fa_ = np.take_along_axis(Fa, bn[:, None, :], 1)[:, 0]
-                fb_ = np.take_along_axis(Fb, bn[:, None, :], 1)[:, 0]
-                ia = sign * fa_ >= sign * fb_
+                # the best end value of this kind over its segments, and where
+                if sign > 0:
+                    vals = np.stack([sg[5] for sg in mine])  # (S, m, Nc)
+                    idx = np.stack([sg[3] for sg in mine])
+                    bounds = np.stack([sg[7] for sg in mine])
+                else:
+                    vals = -np.stack([sg[6] for sg in mine])
+                    idx = np.stack([sg[4] for sg in mine])
+                    bounds = -np.stack([sg[8] for sg in mine])
+                js = np.argmax(vals, axis=0)
+                best = np.take_along_axis(vals, js[None], 0)[0]
+                bn = np.take_along_axis(idx, js[None], 0)[0]
+                fa_b, fb_b = self._one_sided(Fn, tab, damped, v, bn, cidx)
+                ia = sign * fa_b >= sign * fb_b
                 bt = np.where(ia, X[bn], X[bn + 1]) / v[None, :]
                 gi = len(combos)
                 combos.append((sign, name, kind))
-                for r0, r1 in runs:
-                    # sup of ±F on the interval ≤ its end value + K L²/8 (the chord bound)
-                    thr = (best + tol)[:, None, :]
-                    if sign > 0:
-                        cand = ends[:, r0:r1] + bump[:, r0:r1] > thr
-                    else:
-                        cand = bump[:, r0:r1] - ends[:, r0:r1] > thr
-                    oo, ii, cc = np.nonzero(cand)
-                    cand_all.append((np.full(oo.size, gi), oo, ii + r0, cc))
+                # segments whose largest bound can beat the best: their intervals in detail
+                ss, oo, cc = np.nonzero(bounds > (best + tol)[None])
+                if ss.size:
+                    r0 = np.array([mine[k][1] for k in range(len(mine))])[ss]
+                    r1 = np.array([mine[k][2] for k in range(len(mine))])[ss]
+                    ln = r1 - r0
+                    rep = np.repeat(np.arange(ss.size), ln)
+                    nn = r0[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(ln) - ln, ln))
+                    o_, c_ = oo[rep], cc[rep]
+                    fa_i, fb_i = self._one_sided(Fn, tab, damped, v, nn, c_, o_)
+                    e = np.maximum(sign * fa_i, sign * fb_i) + bump[o_, nn, c_]
+                    hit = e > best[o_, c_] + tol[c_]
+                    cand_all.append((np.full(int(hit.sum()), gi), o_[hit], nn[hit], c_[hit]))
                 g_best.append(best.T.copy())
                 g_bt.append(bt.T.copy())
                 g_bn.append(bn.T.copy())
@@ -498,6 +519,26 @@ class ProfileEvent:
         q_inf = -u_end / lam
         out["after_c"][cases] = (q_end - q_inf[None, :])[:, None, :] * G[None, :, :]
         out["after_offset"][cases] = (G @ q_inf).real - Ki @ self._end_road
+
+    def _segments(self, k0, k1):
+        """[(r0, r1, kind)]: the intervals k0…k1−1 split into runs of one kind."""
+        on = self._on[k0:k1] >= 0
+        cut = np.flatnonzero(on[1:] != on[:-1]) + 1
+        edges = np.r_[0, cut, k1 - k0]
+        return [(k0 + int(a), k0 + int(b), "passage" if on[a] else "free")
+                for a, b in zip(edges[:-1], edges[1:])]
+
+    def _one_sided(self, Fn, tab, damped, v, nn, cc, oo=None):
+        """F at the start (right limit) and the end (left limit) of interval nn for cases
+        cc (and outputs oo; else all outputs, nn/cc shaped (m, Nc))."""
+        if oo is None:
+            oo = np.arange(Fn.shape[0])[:, None]
+        fa = Fn[oo, nn, cc]
+        fb = Fn[oo, nn + 1, cc]
+        if damped:
+            fa = fa + v[cc] * tab["Da1"][oo, nn]
+            fb = fb + v[cc] * tab["Db1"][oo, nn]
+        return fa, fb
 
     def _state(self, ctx, nn, cc):
         """q at the start of interval nn for chunk-local cases cc: from the checkpoint
@@ -731,12 +772,6 @@ class ProfileEvent:
         best[pg, pc, po] = f[pk]
         bt[pg, pc, po] = tval[pk]
         bn[pg, pc, po] = nb_[c][pk]
-
-
-def _runs(mask):
-    """[(start, stop), …] of the contiguous runs of True in a 1-D bool array."""
-    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
 def _one_blas_thread():
