@@ -177,3 +177,21 @@ def test_curvature_bound_holds(vehicle, footprint):
         assert np.all(F2 <= Kn * (1 + 1e-6) + 1e-9 * np.max(Kn)), np.max(F2 / Kn)
         # and not vacuous: the bound is within a modest factor of the true |F″| somewhere
         assert np.max(F2 / Kn) > 0.2
+
+
+def test_long_intervals_and_overlapping_footprints():
+    """Slow speeds over a two-sample ramp and a faulted joint (one interval lasting several
+    periods of every mode: the search must find every competing local extremum inside it),
+    and two profiles whose moving averages overlap (their contributions add)."""
+    qc, hc = models.quarter_car(), models.half_car()
+    ramp = Profile.from_samples([0.0, 1.5], [0.0, 0.03])
+    compare(qc, ramp, np.array([0.3, 1.0, 4.0]))
+    compare(hc, ramp, np.array([0.5, 2.0]))
+    step = Road([(0.5, Profile.from_samples([0.0, 0.002], [0.0, -0.01]))])
+    compare(qc, step, np.array([0.4, 3.0, 25.0]))
+    rng = np.random.default_rng(31)
+    a = random_profile(rng, 30, 0.4, 0.01)
+    b = random_profile(rng, 30, 0.5, 0.012, end=0.003)
+    road = Road([(0.2, a), (0.65, b)])  # 5 cm apart: 0.25 m footprints overlap
+    compare(hc, road, np.array([6.0, 19.0]), footprint=0.25)
+    compare(qc, road, np.array([6.0, 19.0]), footprint=0.25)
