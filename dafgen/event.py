@@ -149,6 +149,11 @@ class WholeEvent:
                                       amp_after=amp_after, damped=damped, march=march,
                                       bp=np.asarray(mod.BREAKPOINTS, dtype=float)))
         self.N = N
+        # Re(q Gᵀ) = [Re q, Im q] · [Re Gᵀ; −Im Gᵀ] (interleaved as q.view(float))
+        G = np.asarray(terms.G, dtype=complex)
+        self._Gs = np.empty((2 * G.shape[1], G.shape[0]))
+        self._Gs[0::2] = G.real.T
+        self._Gs[1::2] = -G.imag.T
         # every feature a profile (linear or quadratic pieces): extremes may be bounded per
         # segment before sampling (``_can_beat``)
         self._linear = all(getattr(f["mod"], "degree", None) in (1, 2)
@@ -317,11 +322,11 @@ class WholeEvent:
                              skip_after=grouped)
         if grouped:
             self._after_grouped(c, t, t_ref, Q, direct, Qd, Qdd)
-        F = (Q @ T.G.T).real
+        F = _re_matmul(Q, self._Gs)  # Re(Q Gᵀ)
         F += direct
         if not deriv:
             return F
-        dF = (Qd @ T.G.T).real
+        dF = _re_matmul(Qd, self._Gs)
         dF += directd
         if deriv == 2:
             return F, dF, Qdd
@@ -426,7 +431,7 @@ class WholeEvent:
                     offset_q -= (ap * f["E"])[:, None] * (T.d1[:, i] / T.lam)
                     direct -= (ap * f["E"])[:, None] * T.K_int[:, i]
         c = c_mod[:, None, :] * T.G[None, :, :]  # per output contact o
-        offset = (offset_q @ T.G.T).real + direct
+        offset = _re_matmul(offset_q, self._Gs) + direct
         return c, offset
 
     # ------------------------------------------------------------------ extremes
@@ -521,47 +526,57 @@ class WholeEvent:
         m = F.shape[1]
         case_start = np.flatnonzero(np.r_[True, c[1:] != c[:-1]])
         pos = np.searchsorted(case_start, np.arange(S), side="right") - 1
+        prevF = np.roll(F, 1, axis=0)
+        nxtF = np.roll(F, -1, axis=0)
+        # curvature margin per sample: half the largest second difference about it (a
+        # maximum between samples is within |F''|h²/8 of its nearest sample); the same for
+        # both signs
+        d2 = np.where((first | last)[:, None], 0.0, np.abs(nxtF - 2 * F + prevF))
+        marg = np.maximum(d2, np.maximum(np.roll(d2, 1, axis=0), np.roll(d2, -1, axis=0)))
+        marg *= 0.5
+        found = []
         for sign in (1.0, -1.0):
             A = sign * F
             # candidates: sampled local maxima of sign·F within a segment (ends one-sided)
-            prev = np.where(first[:, None], -np.inf, np.roll(A, 1, axis=0))
-            nxt = np.where(last[:, None], -np.inf, np.roll(A, -1, axis=0))
-            loc = (A >= prev) & (A >= nxt)
-            # curvature margin per sample: half the largest second difference about it (a
-            # maximum between samples is within |F''|h²/8 of its nearest sample)
-            d2 = np.where((first | last)[:, None], 0.0,
-                          np.abs(np.roll(A, -1, axis=0) - 2 * A + np.roll(A, 1, axis=0)))
-            marg = np.maximum(d2, np.maximum(np.roll(d2, 1, axis=0), np.roll(d2, -1, axis=0)))
+            loc = (first[:, None] | (A >= sign * prevF)) & (last[:, None] | (A >= sign * nxtF))
             best_s = np.maximum.reduceat(A, case_start, axis=0)  # (ncase_present, m)
-            thr = best_s[pos] - 0.5 * marg - 1e-12 * np.abs(best_s[pos])
-            cand = loc & (A >= thr)
-            rows, cols = np.nonzero(cand)
-            # F′ at the candidates and their neighbours, from the kept Φ
-            U = np.unique(np.concatenate([rows, np.maximum(rows - 1, 0),
-                                          np.minimum(rows + 1, S - 1)]))
-            for ph in phis:
-                ph["rows"] = U
-            dU = sign * self._evaluate(c[U], t[U], t_ref[U], deriv=True, phis=phis)[1]
+            thr = best_s[pos] - marg - 1e-12 * np.abs(best_s[pos])
+            rows, cols = np.nonzero(loc & (A >= thr))
+            found.append((sign, rows, cols))
+        # F′ at the candidates of both signs and their neighbours, from the kept Φ
+        allrows = np.concatenate([f_[1] for f_ in found])
+        U = np.unique(np.concatenate([allrows, np.maximum(allrows - 1, 0),
+                                      np.minimum(allrows + 1, S - 1)]))
+        for ph in phis:
+            ph["rows"] = U
+        dU = self._evaluate(c[U], t[U], t_ref[U], deriv=True, phis=phis)[1]
 
-            def dA(r, o, U=U, dU=dU):
-                return dU[np.searchsorted(U, r), o]
+        def dF(r, o):
+            return dU[np.searchsorted(U, r), o]
 
-            # one bracket per candidate: the side of t_k where sign·F' says the maximum is
-            gk = dA(rows, cols)
+        # one bracket per candidate: the side of t_k where sign·F' says the maximum is; the
+        # brackets of both signs refined together
+        br = []
+        for sign, rows, cols in found:
+            gk = sign * dF(rows, cols)
             go_right = (gk > 0) & ~last[rows] | first[rows]
             il = np.where(go_right, rows, rows - 1)
             ir = np.where(go_right, rows + 1, rows)
             ok = ~(first[rows] & last[rows])
-            il, ir, io = il[ok], ir[ok], cols[ok]
-            t_val, val = self._refine(c[il], t[il], t[ir], t_ref[il], io, sign, h,
-                                      A[il, io], A[ir, io], dA(il, io), dA(ir, io),
-                                      base=il, phis=phis)
-            # candidate set: all samples (A) and refined points
-            all_case = np.concatenate([c[rows], c[il]])
-            all_o = np.concatenate([cols, io])
-            all_val = np.concatenate([A[rows, cols], val])
-            all_t = np.concatenate([t[rows], t_val])
-            all_on = np.concatenate([seg_on[seg_of[rows]], seg_on[seg_of[il]]])
+            br.append((il[ok], ir[ok], cols[ok], np.full(np.count_nonzero(ok), sign)))
+        il, ir, io, sg = (np.concatenate(x) for x in zip(*br, strict=True))
+        t_val, val = self._refine(c[il], t[il], t[ir], t_ref[il], io, sg, h,
+                                  sg * F[il, io], sg * F[ir, io], sg * dF(il, io),
+                                  sg * dF(ir, io), base=il, phis=phis)
+        for sign, rows, cols in found:
+            k = sg == sign
+            kil = il[k]
+            # candidate set: all candidate samples and refined points (values sign·F)
+            all_case = np.concatenate([c[rows], c[kil]])
+            all_o = np.concatenate([cols, io[k]])
+            all_val = np.concatenate([sign * F[rows, cols], val[k]])
+            all_t = np.concatenate([t[rows], t_val[k]])
+            all_on = np.concatenate([seg_on[seg_of[rows]], seg_on[seg_of[kil]]])
             name = "max" if sign > 0 else "min"
             for window in (True, False):
                 mask = np.ones(all_val.shape, bool) if window else all_on >= 0
@@ -656,10 +671,12 @@ class WholeEvent:
         and F_o′ from one Φ evaluation. Stops when the estimated value error ½|F′·δ| (δ the
         next secant step; at a maximum F(x) ≈ F* − ½F″δ² = F* + ½F′δ) is below 1e-13·|F_o|,
         when the step is below 1e-7·h, or the bracket is shorter than that. Returns
-        (t, sign·F_o(t)) at the last iterate (or ``ta``)."""
+        (t, sign·F_o(t)) at the last iterate (or ``ta``). ``sign``: ±1, one for all or one
+        per bracket."""
         n = c.size
         if n == 0:
             return np.zeros(0), np.zeros(0)
+        sign = np.broadcast_to(np.asarray(sign, dtype=float), (n,))
         x = ta.copy()
         t_base = ta  # the left sample of every bracket (its Φ is kept)
         val = np.asarray(fa, dtype=float).copy()
@@ -691,8 +708,8 @@ class WholeEvent:
                         for ph in phis]
             Fv, dFv = self._evaluate(c[act], xn, t_ref[act], deriv=True, phis=near)
             sel = np.arange(act.size)
-            fx = sign * Fv[sel, o[act]]
-            gn = sign * dFv[sel, o[act]]
+            fx = sign[act] * Fv[sel, o[act]]
+            gn = sign[act] * dFv[sel, o[act]]
             x[act] = xn
             val[act] = fx
             # the bracket keeps the sign change of F′ (+ at a, − at b)
@@ -754,6 +771,14 @@ def _phi_shared(mod, gamma, case, s, share):
     corr = Phi_r[g] + (delta[:, None] * gamma[cs]) * (Phi_r[g] + r_r[g][:, None])
     out[order] = corr
     return out
+
+
+def _re_matmul(q, Gs):
+    """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, in small BLAS
+    blocks (dafgen.harmonics.rows_matmul)."""
+    from dafgen.harmonics import rows_matmul
+
+    return rows_matmul(np.ascontiguousarray(q, dtype=complex).view(float), Gs)
 
 
 def _phi_exact(mod, gamma_c, s, phi1_c):

@@ -27,7 +27,23 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["signed_extremes"]
+__all__ = ["signed_extremes", "rows_matmul"]
+
+_MM_ROWS = 256
+
+
+def rows_matmul(A, B):
+    """A @ B for a tall A (n, k) and a small B (k, m) or (k,), in blocks of _MM_ROWS rows.
+
+    The same products as one matmul, but every BLAS call stays small: one large call of
+    this shape makes OpenBLAS start threads, which on a busy machine cost many times the
+    work (measured 72 ms against 3.5 ms for (160000, 8) @ (8, 2) with two loaded cores)."""
+    A = np.asarray(A)
+    n = A.shape[0]
+    out = np.empty((n,) + B.shape[1:], dtype=np.result_type(A, B))
+    for s in range(0, n, _MM_ROWS):
+        np.matmul(A[s:s + _MM_ROWS], B, out=out[s:s + _MM_ROWS])
+    return out
 
 _PER_PERIOD = 16
 _BLOCK = 64
@@ -114,7 +130,7 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
     while active.size:
         # leave out the fastest modes whose envelope is negligible on every active row
         while first < p - 1:
-            env_drop = absc[active, :first + 1] @ np.exp(alpha[:first + 1] * t0)
+            env_drop = rows_matmul(absc[active, :first + 1], np.exp(alpha[:first + 1] * t0))
             o = off[active]
             # relative to the SMALLER extreme: both must stay exact
             scale = np.maximum(np.minimum(np.abs(best_hi[active] - o),
@@ -123,7 +139,7 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
                 first += 1
             else:
                 break
-        env_left = absc[active, :first] @ np.exp(alpha[:first] * t0) if first else \
+        env_left = rows_matmul(absc[active, :first], np.exp(alpha[:first] * t0)) if first else \
             np.zeros(active.size)
         h = 2 * np.pi / (_PER_PERIOD * mag[first])
         # one sample before t0 and one after t0 + Bh too, with this block's modes and step:
@@ -133,7 +149,7 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
         tau = t0 + h * np.arange(-1, _BLOCK + 2)
         E = np.exp(np.multiply.outer(lam_o[first:], tau))  # (p', B+3)
         W = np.concatenate([c_o[active, first:].real, -c_o[active, first:].imag], axis=1)
-        F = W @ np.concatenate([E.real, E.imag], axis=0)
+        F = rows_matmul(W, np.concatenate([E.real, E.imag], axis=0))
         F += off[active, None]
         if t0 == 0.0:
             F[:, 0] = np.nan  # no sample before τ = 0
@@ -171,7 +187,7 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
             cand_s.append(np.full(ii.size, sign))
             cand_v.append(core[ii, kk] + margin[w[ii]])  # sampled value + margin
         t0 = tau[-2]
-        env = absc[active] @ np.exp(alpha * t0)
+        env = rows_matmul(absc[active], np.exp(alpha * t0))
         o = off[active]
         ended = t0 >= tmx[active]
         h_end[active[ended]] = h
