@@ -363,6 +363,7 @@ class ProfileEvent:
         tmp = np.empty((Nc, p), dtype=complex)
         buf = np.empty((Bn + 1, Nc, p), dtype=complex)
         iv2 = 1.0 / (v * v)
+        fac_u = (1.0 + 1e-9) / 8.0 * self._steps[0] ** 2 * iv2 if uniform else None
         segs = []
         for b in range(nb):
             k0 = b * Bn
@@ -396,8 +397,11 @@ class ProfileEvent:
                 F2 += v2 * tab["T2c"][:, sl, None]
             out_b = bump[:, sl]
             np.abs(F2, out=out_b)
-            out_b *= (1.0 + 1e-9) / 8.0 * iv2
-            out_b *= (dX[sl] * dX[sl])[None, :, None]
+            if uniform:
+                out_b *= fac_u
+            else:
+                out_b *= (1.0 + 1e-9) / 8.0 * iv2
+                out_b *= (dX[sl] * dX[sl])[None, :, None]
             rows = np.arange(k0, k1, Jc)
             ng = rows.size
             Wc = (coefs[rows] @ Vf).view(complex).reshape(ng, Nc, p)
@@ -418,26 +422,20 @@ class ProfileEvent:
             # per block and kind (passage/free): the best one-sided end values and the
             # largest bounds, while the block is in cache
             for r0, r1, kind in self._segments(k0, k1):
-                fa_ = Fn[:, r0:r1]
-                fb_ = Fn[:, r0 + 1:r1 + 1]
                 if damped:
-                    fa_ = fa_ + vb * tab["Da1"][:, r0:r1, None]
-                    fb_ = fb_ + vb * tab["Db1"][:, r0:r1, None]
-                tp = np.maximum(fa_, fb_)
-                bt_ = np.minimum(fa_, fb_)
-                jt = np.argmax(tp, axis=1)
-                jb = np.argmin(bt_, axis=1)
-                vt = np.take_along_axis(tp, jt[:, None], 1)[:, 0]
-                vb_ = np.take_along_axis(bt_, jb[:, None], 1)[:, 0]
-                bm = bump[:, r0:r1]
-                tp += bm
-                bt_ -= bm
-                segs.append((kind, r0, r1, jt + r0, jb + r0, vt, vb_,
-                             np.max(tp, axis=1), np.min(bt_, axis=1)))
+                    fa_ = Fn[:, r0:r1] + vb * tab["Da1"][:, r0:r1, None]
+                    fb_ = Fn[:, r0 + 1:r1 + 1] + vb * tab["Db1"][:, r0:r1, None]
+                    vt = np.maximum(np.max(fa_, axis=1), np.max(fb_, axis=1))
+                    vb_ = np.minimum(np.min(fa_, axis=1), np.min(fb_, axis=1))
+                else:  # F continuous: the one-sided values are the node values
+                    nodes = Fn[:, r0:r1 + 1]
+                    vt = np.max(nodes, axis=1)
+                    vb_ = np.min(nodes, axis=1)
+                segs.append((kind, r0, r1, vt, vb_, np.max(bump[:, r0:r1], axis=1)))
         q_end = q
         on = self._on
         # tolerance: 1e-13 of the case's max|F| over the nodes' one-sided values
-        scale = np.max([np.maximum(sg[5], -sg[6]) for sg in segs], axis=0)  # (m, Nc)
+        scale = np.max([np.maximum(sg[3], -sg[4]) for sg in segs], axis=0)  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
         ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
         self._last_ctx = ctx  # (the last chunk: for inspection and the tests)
@@ -451,18 +449,24 @@ class ProfileEvent:
                 mine = [sg for sg in segs if sg[0] == kind]
                 if not mine:
                     continue
-                # the best end value of this kind over its segments, and where
-                if sign > 0:
-                    vals = np.stack([sg[5] for sg in mine])  # (S, m, Nc)
-                    idx = np.stack([sg[3] for sg in mine])
-                    bounds = np.stack([sg[7] for sg in mine])
-                else:
-                    vals = -np.stack([sg[6] for sg in mine])
-                    idx = np.stack([sg[4] for sg in mine])
-                    bounds = -np.stack([sg[8] for sg in mine])
-                js = np.argmax(vals, axis=0)
+                r0s = np.array([sg[1] for sg in mine])
+                r1s = np.array([sg[2] for sg in mine])
+                # the best end value of this kind: the best segment, then its interval
+                vals = sign * np.stack([sg[3] if sign > 0 else sg[4] for sg in mine])
+                bounds = vals + np.stack([sg[5] for sg in mine])  # (S, m, Nc) ≥ sup ±F
+                js = np.argmax(vals, axis=0)  # (m, Nc)
                 best = np.take_along_axis(vals, js[None], 0)[0]
-                bn = np.take_along_axis(idx, js[None], 0)[0]
+                lo_, hi_ = r0s[js], r1s[js]
+                width = int(np.max(hi_ - lo_))
+                jj = lo_[..., None] + np.arange(width)  # (m, Nc, width) intervals
+                valid = jj < hi_[..., None]
+                jj = np.minimum(jj, hi_[..., None] - 1)
+                oo3 = np.arange(m)[:, None, None]
+                cc3 = np.arange(Nc)[None, :, None]
+                fa3, fb3 = self._one_sided(Fn, tab, damped, v, jj, cc3, oo3)
+                e3 = np.where(valid, np.maximum(sign * fa3, sign * fb3), -np.inf)
+                jb = np.argmax(e3, axis=2)
+                bn = np.take_along_axis(jj, jb[..., None], 2)[..., 0]
                 fa_b, fb_b = self._one_sided(Fn, tab, damped, v, bn, cidx)
                 ia = sign * fa_b >= sign * fb_b
                 bt = np.where(ia, X[bn], X[bn + 1]) / v[None, :]
@@ -471,8 +475,7 @@ class ProfileEvent:
                 # segments whose largest bound can beat the best: their intervals in detail
                 ss, oo, cc = np.nonzero(bounds > (best + tol)[None])
                 if ss.size:
-                    r0 = np.array([mine[k][1] for k in range(len(mine))])[ss]
-                    r1 = np.array([mine[k][2] for k in range(len(mine))])[ss]
+                    r0, r1 = r0s[ss], r1s[ss]
                     ln = r1 - r0
                     rep = np.repeat(np.arange(ss.size), ln)
                     nn = r0[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(ln) - ln, ln))
