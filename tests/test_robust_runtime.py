@@ -471,12 +471,26 @@ def test_undamped_quarter_car_sum_bound():
     assert float(r.event_peak[0]) == bound
 
 
-def test_undamped_several_contacts_whole_event_refused_clearly():
+def test_undamped_several_contacts_whole_event_against_time_integration():
+    """Issue 11 item 10: an undamped half-car's whole-event peaks exist (they used to be
+    refused). The passage peak is attained, so it matches dense sampling of an independent
+    DOP853 integration of Eq. (1) over the passage; the event peak (a sup over t ≥ 0 of a
+    sum that never decays) is at least every sampled |F|."""
+    from dafgen.simulation import simulate
+
     hc = models.half_car(c_s=(0.0, 0.0))
     r = hc.pothole("cosine", 0.01, 0.5, 10.0)
     assert np.all(np.isfinite(r.amplitude))
-    with pytest.raises(ValueError, match="undamped mode"):
-        _ = r.event_peak
+    T_p = float(np.asarray(r.passage_time).reshape(-1)[0])
+    sim = simulate(hc, "cosine", 0.01, 0.5, 10.0, t_after=1.0,
+                   t_event=np.r_[np.linspace(0.0, T_p, 100001), T_p + np.linspace(0, 1, 20001)[1:]])
+    on = sim.event_t <= T_p
+    sampled = np.max(np.abs(sim.event_force[on]), axis=0)  # step 1e-6 s: error ~1e-9
+    passage = np.asarray(r.passage_peak).reshape(-1)
+    assert np.all(np.abs(passage - sampled) <= 1e-6 * sampled), (passage, sampled)
+    peak = np.asarray(r.event_peak).reshape(-1)
+    assert np.all(np.isfinite(peak))
+    assert np.all(peak >= np.max(np.abs(sim.event_force), axis=0) * (1 - 1e-9))
 
 
 @pytest.mark.slow
