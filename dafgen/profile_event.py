@@ -62,6 +62,7 @@ _DROP = 1e-14  # intervals shorter than this × the road length are merged (as W
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
 _LEVELS = 80
 _CHECK = 8  # exact per-mode curvature (and a state checkpoint) every this many nodes
+_TABLED = 32  # up to this many distinct step lengths: step constants tabled per step
 
 
 def profile_only(features):
@@ -233,7 +234,8 @@ class ProfileEvent:
             # per speed: node values, bounds and the end-of-chunk temporaries (6 m reals per
             # node), checkpoints, step tables and forcing weights (complex per mode)
             R = (3 if self._quad else 2) * m
-            per_speed = 48 * m * ne + 16 * p * (ne // _CHECK + 1 + (4 + R) * self._steps.size)
+            nd = self._steps.size if self._steps.size <= _TABLED else 0
+            per_speed = 48 * m * ne + 16 * p * (ne // _CHECK + 1 + (4 + R) * nd)
             chunk = max(1, min(N, int(_CHUNK_BYTES // per_speed)))
             with _one_blas_thread():
                 for s0 in range(0, N, chunk):
@@ -257,6 +259,27 @@ class ProfileEvent:
         P2 = Dt * zp2 / lam
         P3 = Dt * Dt * _z_phi3(z, zp2) / lam if self._quad else None
         return E, P1, P2, P3
+
+    def _steps_forcing(self, n, v):
+        """e^{λΔ} and the forcing term f of intervals n at speeds v (broadcast shapes S):
+        (S + (p,)) each; the same closed form as the tables of distinct steps."""
+        T = self.terms
+        lam = T.lam
+        Dt = (self._dX[n] / v)[..., None]
+        z = lam * Dt
+        with np.errstate(over="ignore", invalid="ignore"):
+            E = np.expm1(z)
+        zp2 = _z_phi2(z, E)
+        P1 = E / lam
+        P2 = Dt * zp2 / lam
+        vv = np.broadcast_to(v, np.broadcast_shapes(np.shape(n), np.shape(v)))[..., None]
+        A, B = self._A[n], self._B[n]
+        f = (A @ T.d1.T) * P1 + vv * ((B @ T.d2.T) * P1 + (B @ T.d1.T) * P2)
+        if self._quad:
+            C = self._C[n]
+            P3 = Dt * Dt * _z_phi3(z, zp2) / lam
+            f += (vv * vv) * ((C @ (2.0 * T.d2).T) * P2 + (C @ T.d1.T) * P3)
+        return 1.0 + E, f
 
     def _weights(self, v, P1, P2, P3):
         """Forcing weights (R, Nc·p·2) float per distinct step: f_n = coefs[n] @ W."""
@@ -335,9 +358,13 @@ class ProfileEvent:
         n = A.shape[0]
         quad = self._quad
         tab = self._tables()
-        E, P1, P2, P3 = self._step_tables(v)
-        a_fac = 1.0 + E  # e^{λΔ} per distinct step (nd, Nc, p)
-        Wf = self._weights(v, P1, P2, P3)
+        tabled = self._steps.size <= _TABLED
+        if tabled:  # few distinct steps: constants per step, forcing by one product
+            E, P1, P2, P3 = self._step_tables(v)
+            a_fac = 1.0 + E  # e^{λΔ} per distinct step (nd, Nc, p)
+            Wf = self._weights(v, P1, P2, P3)
+        else:  # every step its own: constants per (interval, speed), block by block
+            a_fac = Wf = None
         Vf = self._curv_weights(v)
         coefs = np.concatenate([A, B, C], axis=1) if quad else np.concatenate([A, B], axis=1)
         G = T.G
@@ -374,12 +401,14 @@ class ProfileEvent:
             fview = bq[1:].reshape(nk, -1).view(float)
             if uniform:
                 np.matmul(coefs[k0:k1], Wf[0], out=fview)
-            else:
+            elif tabled:
                 for d in np.unique(st[k0:k1]):
                     j = np.flatnonzero(st[k0:k1] == d)
                     fview[j] = coefs[k0 + j] @ Wf[d]
+            else:
+                a_blk, bq[1:] = self._steps_forcing(np.arange(k0, k1)[:, None], v[None, :])
             for j in range(nk):
-                np.multiply(a_fac[st[k0 + j]], bq[j], out=tmp)
+                np.multiply(a_fac[st[k0 + j]] if tabled else a_blk[j], bq[j], out=tmp)
                 bq[j + 1] += tmp
             q = bq[nk].copy()
             cps[k0 // Jc:(k1 + Jc - 1) // Jc] = bq[0:nk:Jc]
@@ -559,14 +588,17 @@ class ProfileEvent:
             if go.size == 0:
                 break
             kg, cg = k[go], cc[go]
-            d = st[kg]
-            a = ctx["a_fac"][d, cg]
-            f = np.empty((go.size, p), dtype=complex)
-            for dd in np.unique(d):
-                sel = np.flatnonzero(d == dd)
-                Wd = ctx["Wf"][dd].reshape(coefs.shape[1], Nc, p, 2)[:, cg[sel]]
-                f[sel] = np.ascontiguousarray(np.einsum("kr,rkpc->kpc", coefs[kg[sel]], Wd)
-                                              ).view(complex)[..., 0]
+            if ctx["a_fac"] is None:
+                a, f = self._steps_forcing(kg, ctx["v"][cg])
+            else:
+                d = st[kg]
+                a = ctx["a_fac"][d, cg]
+                f = np.empty((go.size, p), dtype=complex)
+                for dd in np.unique(d):
+                    sel = np.flatnonzero(d == dd)
+                    Wd = ctx["Wf"][dd].reshape(coefs.shape[1], Nc, p, 2)[:, cg[sel]]
+                    f[sel] = np.ascontiguousarray(
+                        np.einsum("kr,rkpc->kpc", coefs[kg[sel]], Wd)).view(complex)[..., 0]
             q[go] = a * q[go] + f
             k[go] += 1
         return q
