@@ -369,9 +369,9 @@ class ProfileEvent:
         coefs = np.concatenate([A, B, C], axis=1) if quad else np.concatenate([A, B], axis=1)
         G = T.G
         Ki = T.K_int
-        # Re(G q), Re(G λ q), Re(G λ² q) from q.view(float): rows of one wide product
-        RG = np.concatenate([_real_matrix(G), _real_matrix(G * lam[None, :]),
-                             _real_matrix(G * (lam * lam)[None, :])], axis=1).T
+        # Re(G q) and Re(G λ² q) from q.view(float): rows of one wide product
+        RG = np.concatenate([_real_matrix(G), _real_matrix(G * (lam * lam)[None, :])],
+                            axis=1).T
         aGl = tab["aGl"]
         dX = self._dX
         vb = v[None, None, :]
@@ -413,13 +413,13 @@ class ProfileEvent:
             q = bq[nk].copy()
             cps[k0 // Jc:(k1 + Jc - 1) // Jc] = bq[0:nk:Jc]
             flat = bq.reshape((nk + 1) * Nc, p).view(float)
-            FG = (RG @ flat.T).reshape(3 * m, nk + 1, Nc)
+            FG = (RG @ flat.T).reshape(2 * m, nk + 1, Nc)
             sl = slice(k0, k1)
             np.add(FG[:m], Dn[:, k0:k1 + 1, None], out=Fn[:, k0:k1 + 1])
             # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
             # exact at every Jc-th node, then carried with the rigorous jump bounds (the
             # largest carried value of a checkpoint group serves the whole group)
-            F2 = FG[2 * m:, :-1]
+            F2 = FG[m:, :-1]
             F2 += tab["T2a"][:, sl, None]
             F2 += vb * tab["T2b"][:, sl, None]
             if quad:
