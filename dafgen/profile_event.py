@@ -19,33 +19,45 @@ a quadratic in τ; hence, exactly,
     q(Δ) = e^{λΔ} q(0) + u0 Δφ₁(λΔ) + u1 Δ²φ₂(λΔ) + 2 u2 Δ³φ₃(λΔ),
 
 with φ_j the exponential-integrator functions (series near 0, as in :mod:`dafgen.profile`).
-e^{λΔ} is applied as 1 + expm1(λΔ) (no coherent rounding of a repeated factor). The step
-constants depend only on (distinct step length, speed, mode): for equally spaced samples
-there are one or two distinct steps, so the march costs one complex multiply-add per
-(node, speed, mode), vectorised over speeds with a Python loop over the nodes, and the
-forcing of all nodes is one real matrix product per distinct step. Step lengths equal to
-within 8 ulp of the road length are merged and represented by their mean (so the sum of
-the steps stays the sum of the true ones: no drift of the node times).
+e^{λΔ} is applied as 1 + expm1(λΔ) (the rounding of the factor is relative to λΔ). The
+step constants depend only on (step length, speed, mode): for equally spaced samples there
+are one or two distinct steps (tabled, up to 32), so the march costs one complex
+multiply-add per (node, speed, mode), vectorised over speeds with a Python loop over the
+nodes, and the forcing of a block of nodes is one real matrix product; with more distinct
+steps (unequal spacing) the constants are computed per (interval, speed) block by block.
+Step lengths equal to within 8 ulp of the road length are merged and represented by their
+mean (the sum of the steps stays the sum of the true ones: no drift of the node times).
+The matrix products are skinny: BLAS runs on one thread during the march (threadpoolctl).
 
 Extremes (rigorous pruning, then branch and bound)
 ---------------------------------------------------
-At every node F and F′ are exact (both one-sided limits: the start of an interval uses its
-own piece, the end the piece it ends). Inside interval n the forcing derivative u″ = 2u2 is
-constant, so w = q″ + 2u2/λ obeys w′ = λw and |q″(τ)| ≤ |w(0)| + |2u2/λ| (Re λ ≤ 0): a
-rigorous bound K_o ≥ |F_o″| on the whole interval (plus the direct term |K_int r̈|). An
-interior maximum t* of f = ±F_o has f′(t*) = 0, so f(t*) ≤ f(a) + K s²/2 and
-f(t*) ≤ f(b) + K (L − s)²/2 with s = t* − a ≥ |f′(a)|/K and L − s ≥ |f′(b)|/K; the largest
-such value is an upper bound U for the interval. Only intervals with U above the best node
-value of their case are searched, by bisection with the same bound on every sub-interval
-(rigorous: a sub-interval is dropped only when its U ≤ best + 1e-13·max|F|), each level
-also evaluating the regula-falsi root of F′ where F′ changes sign, until no sub-interval
-can beat the best found. The result is the supremum to within 1e-13 of the case's
-max|F| (both signs, both the window [0, T_end] and the passage, per output contact).
-After the last exit the harmonic form (``after_terms``) is used by the caller, as for the
-general engine :class:`dafgen.event.WholeEvent`, which this class stands in for
-(``force(t)`` is delegated to it).
+At every node F is exact, both one-sided limits (the start of an interval uses its own
+piece, the end the piece it ends; they differ by C_int·Δṙ with tire damping). Inside
+interval n the forcing derivative u″ = 2u2 is constant, so w = q″ + 2u2/λ obeys w′ = λw:
+F″(τ) − F″(0+) = Re Σ_k G_k (e^{λ_k τ} − 1) w_k(0) and |e^{λτ} − 1| ≤ |λ|τ (Re λ ≤ 0), hence
 
-Memory is bounded: speeds are processed in chunks of about ``_CHUNK_BYTES`` of node states.
+    |F_o″| ≤ K_o = |F_o″(0+)| + L·S_o,   S_o ≥ Σ_k |G_ok||λ_k||w_k(0)|   on the interval,
+
+with F″(0+) exact at every node (the same product as F) and S exact every 8 nodes and
+carried between them by rigorous bounds of the jumps of w at the nodes ((λd2 + d1)·Δṙ +
+d2·Δr̈ and the change of 2u2/λ). By the chord bound sup ±F ≤ max(ends) + K L²/8; blocks and
+then intervals whose bound is below the best node value of their case are dropped (on the
+benchmark profile ~0.1 % remain). On the rest: an interior maximum t* of f = ±F_o has
+f′(t*) = 0, so f(t*) ≤ f(a) + K s²/2 and f(t*) ≤ f(b) + K (L − s)²/2 with s = t* − a ≥
+|f′(a)|/K and L − s ≥ |f′(b)|/K (the interval's U, with the smaller of this K and
+Σ|G|(|w| + |2u2/λ|) + |K_int r̈|); sub-intervals are bisected while U > best + 1e-13·max|F|,
+and a sub-interval certified strictly concave (±F″(a) + K3 (b − a) < 0, K3 = Σ|G||λ||w| ≥
+|F‴|) is closed by safeguarded Newton on F′ with exact F″ (its maximum is an end or the
+one root of F′). The result is the supremum to within 1e-13 of the case's max|F| (both
+signs, the window [0, T_end] and the passage, per output contact), the time of the point
+found, and the lowest contact on a feature there (at an exit instant where F is
+continuous, a tie of the passage with the free stretch is reported as during the passage).
+After the last exit the harmonic form (``after_terms``, from the march's last state) is
+used by the caller, as for the general engine :class:`dafgen.event.WholeEvent`, which this
+class stands in for (``force(t)`` and other ``after_terms`` arguments are delegated to it).
+
+Memory is bounded: speeds are processed in chunks of about ``_CHUNK_BYTES`` (node values
+and bounds, state checkpoints every 8 nodes, step tables).
 """
 
 from __future__ import annotations

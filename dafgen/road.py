@@ -439,6 +439,13 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto"):
     Library-shape features with a footprint need the shape's antiderivative, which the
     generated modules do not provide yet: they are refused with a ValueError (sample the
     shape with ``Profile.from_shape`` to use a footprint, at the stated sampling error).
+
+    ``engine``: "auto" (default) computes the extremes of a road whose features are all
+    profiles (and a vehicle whose modes all decay) by the node march of
+    :mod:`dafgen.profile_event`, every other road by :class:`dafgen.event.WholeEvent`;
+    "general" forces the latter, "profile" the former (ValueError if it does not apply).
+    Both give the same suprema (tested to 1e-9 relative, measured ~1e-14); ``force(t)`` is
+    always the general engine's.
     """
     if isinstance(road, Profile):
         road = Road([(0.0, road)])
