@@ -411,12 +411,12 @@ class ProfileEvent:
             bq = buf[:nk + 1]
             bq[0] = q
             fview = bq[1:].reshape(nk, -1).view(float)
-            if uniform:
-                np.matmul(coefs[k0:k1], Wf[0], out=fview)
+            if uniform:  # (einsum's sum of products beats BLAS at inner dimension 4–6)
+                np.einsum("nr,rk->nk", coefs[k0:k1], Wf[0], out=fview)
             elif tabled:
                 for d in np.unique(st[k0:k1]):
                     j = np.flatnonzero(st[k0:k1] == d)
-                    fview[j] = coefs[k0 + j] @ Wf[d]
+                    fview[j] = np.einsum("nr,rk->nk", coefs[k0 + j], Wf[d])
             else:
                 a_blk, bq[1:] = self._steps_forcing(np.arange(k0, k1)[:, None], v[None, :])
             for j in range(nk):
@@ -445,7 +445,7 @@ class ProfileEvent:
                 out_b *= (dX[sl] * dX[sl])[None, :, None]
             rows = np.arange(k0, k1, Jc)
             ng = rows.size
-            Wc = (coefs[rows] @ Vf).view(complex).reshape(ng, Nc, p)
+            Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
             Wc += lam * lam * bq[0:nk:Jc]
             Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
             lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
