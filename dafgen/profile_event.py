@@ -68,7 +68,7 @@ from dafgen.profile import _z_phi2, _z_phi3
 
 __all__ = ["ProfileEvent", "profile_only"]
 
-_CHUNK_BYTES = 48 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints)
+_CHUNK_BYTES = 96 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints, step tables)
 _STEP_ULPS = 8  # step lengths equal to within this many ulp of the road length are merged
 _DROP = 1e-14  # intervals shorter than this × the road length are merged (as WholeEvent)
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
