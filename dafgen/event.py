@@ -35,14 +35,19 @@ the best sample: F′ at the candidate and its neighbours comes from the Φ valu
 the sampling pass (the ODE form q′ = λq + a[d1 r̃ + d2 (v/b) r̃′], i.e. ∂Φ/∂s = γ(Φ + r̃)),
 the bracket where F′ changes sign is solved from the maximum of the cubic Hermite
 interpolant of the end data, then secant steps, each iterate giving F and F′ from one Φ
-evaluation. Φ is taken in one ``phi_partial`` call per feature for all contacts, and the
-samples of several axles at the same s (up to rounding) share one evaluation. When every
+evaluation. On the samples Φ is MARCHED along each segment (:func:`_phi_march`: exact
+propagator e^{γδ} and Gauss–Legendre increments, checked against ``phi_partial`` at the
+segment's middle and end, ``phi_partial`` everywhere if the check fails), and a refinement
+iterate carries Φ from its bracket's sample (:func:`_phi_near`); shapes with an unbounded
+slope at a breakpoint and profiles take ``phi_partial`` (one call per feature for all
+contacts, samples of several axles at the same s sharing one evaluation). When every
 feature is a profile (linear pieces, or quadratic for a moving average), each segment is
 first bounded from its two end values by the chord bound with a rigorous |F″| bound (for
 linear pieces Σ_k |G_ok||q_k″(t_a)|, since q‴ = λq″ there), and only segments that can
-beat the best end value are sampled densely (:meth:`WholeEvent._can_beat`). After the last
-exit the force is a sum of decaying harmonics and the bounded search of
-:func:`dafgen.harmonics.signed_extremes` takes over.
+beat the best end value are sampled densely (:meth:`WholeEvent._can_beat`). Stretches with
+no contact on a feature (between passages; after the last exit) are sums of harmonics,
+searched by :func:`dafgen.harmonics.signed_extremes` after the on-feature segments, with
+their extremes as floors (only a better value has to be found).
 """
 
 from __future__ import annotations

@@ -401,7 +401,10 @@ class PotholeResponse:
     @property
     def event_peak(self):
         """sup over t ≥ 0 of |F| [N] per contact over the whole event (during and after every
-        passage; one-sided limits at slope jumps count), shape batch + (m,)."""
+        passage; one-sided limits at slope jumps count), shape batch + (m,).
+
+        With undamped modes (Re λ = 0) the after-T_p part is the sum bound of the undamped
+        harmonics (see :func:`_signed_extremes_any`: approached as t → ∞, time inf)."""
         return self._shaped(self._abs_pick()[1])
 
     @property
@@ -577,8 +580,9 @@ def total_peak(c, lam, chunk=None):
     """max_{t ≥ 0} |Re Σ_j c_j e^{λ_j t}| per row of ``c`` (N, p); returns (value, time).
 
     The larger of the signed extremes of :func:`dafgen.harmonics.signed_extremes`. A vehicle
-    with an undamped mode (Re λ = 0) gets the sum bound Σ|c_j| with time inf (see
-    _signed_extremes_any); one undamped mode alone: its amplitude, attained.
+    with undamped modes only (Re λ = 0) gets the sum bound Σ|c_j| with time inf, one with
+    undamped and damped modes the larger of the searched early extreme and the undamped
+    sum bound (see _signed_extremes_any); one undamped mode alone: its amplitude, attained.
     """
     del chunk
     fmax, tmax, fmin, tmin = _signed_extremes_any(np.asarray(c, dtype=complex), lam)
