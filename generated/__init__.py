@@ -25,15 +25,15 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "6243dcc3f12c5a7e168b37444dbf87b8",
-    "cosine.py": "567c13e0f62c685fd768bb3db66bddcf",
-    "gaussian.py": "5142b644ebb407e9a781a1df867d6aeb",
-    "half_sine.py": "588b14d779844fcfe50e4a71a0341796",
-    "poly2.py": "e46ed6b450f870a0263ca5968020d517",
-    "poly4.py": "0d1846679303d89dfc6234d153702bee",
-    "sin4.py": "cf07de536bc3a5a5a90278c268a0d34e",
-    "trapezoid.py": "042f75bf04fc881f76720d0bfe23b0ae",
-    "triangle.py": "7c1d4bbc8cae1ad7d18eb086e610a059",
+    "circular_arc.py": "edc157962419fc6bf3a83a4fc77d984c",
+    "cosine.py": "4bbdb4ffafb47047cea0161b66b8672f",
+    "gaussian.py": "a3aa0b7c008f67188e3d7706027d3025",
+    "half_sine.py": "abc784cd419b89036840433cd7621a7f",
+    "poly2.py": "53c9a1e39f519df3deac05012b420d94",
+    "poly4.py": "6fd1f6150130c2dfb20daef200deea2a",
+    "sin4.py": "fc89d442af6a0ed8937f1b50f4e7c913",
+    "trapezoid.py": "4175dfd3fdfebf92b1cca642d4383727",
+    "triangle.py": "7eff595d5751aa190b2e2aa1daaebe83",
 }
 
 __all__ = list(SHAPES)

@@ -18,6 +18,16 @@ Partial DAF (the force during the passage), 0 <= s <= 1::
 
 phi_partial: Taylor panels of the shape times the entire functions phi_k (stable
 recurrences), a tail form through phi near s = 1.
+
+Odd inputs (the same rule for phi and phi_partial of every generated shape): gamma must
+be a number or an array of int, float or complex numbers, s a number or an array of int
+or float numbers; None, strings, bool, object and masked arrays raise TypeError naming
+the argument and what it got. NaN gamma gives NaN. Infinite gamma gives the limit where
+one exists: |gamma| -> inf with Re(gamma) < +inf (gamma = -inf, +-inf*1j, ...) gives
+-r(s) (-r(1) = 0 for phi); Re(gamma) = +inf with a finite Im(gamma) gives infinities in
+the direction _SIGN0 * exp(1j*Im(gamma)*s) (_SIGN0 = 1.0, the sign of r just after its
+first non-zero point _NZ0; 0 for s <= _NZ0); Re(gamma) = +inf with an infinite Im(gamma)
+gives NaN (no limit).
 """
 
 import numpy as np
@@ -47,6 +57,8 @@ BRANCHES = (
 FUNCTIONS = ("phi", "phi_partial")
 BREAKPOINTS = (0.0, 1.0,)   # xi where the slope may jump, ends included
 END_LEVEL = 0.0   # r(1)
+_SIGN0 = 1.0   # sign of r just after its first non-zero point (Re gamma -> +inf)
+_NZ0 = 0.0   # that point: Phi(gamma, s) = 0 for s <= _NZ0
 _BLOCK = 65536   # values per block of the array path
 
 # phi_partial data (dafgen/codegen/partial.py): panel starts and widths, and per panel the
@@ -242,6 +254,42 @@ def _phi_block(flat, out):
             np.put(out, rest, _outer(z))
 
 
+def _numeric(value, fn, arg, kinds):
+    # The odd-input rule (module docstring): a number or a numeric array, nothing else.
+    if value is None or isinstance(value, (str, bytes, np.ma.MaskedArray)):
+        what = "None" if value is None else f"a {type(value).__name__}"
+        raise TypeError(f"{fn}: {arg} must be a number or an array of numbers; got {what}")
+    a = np.asarray(value)
+    if a.dtype.kind not in kinds:
+        raise TypeError(f"{fn}: {arg} must be a number or an array of numbers; got an array "
+                        f"of dtype {a.dtype}")
+    return a
+
+
+def _at_infinity(g, s):
+    # Phi(gamma, s) for infinite, non-NaN gamma (1-d), s broadcast to it: the limits of the
+    # module docstring.
+    out = np.zeros(g.shape, dtype=np.complex128)
+    plus = g.real == np.inf
+    out.real[~plus] = np.where(s[~plus] == 1.0, -END_LEVEL, -shape(s[~plus]))
+    if plus.any():
+        y = g.imag[plus] * s[plus]
+        sign = np.where(s[plus] > _NZ0, _SIGN0, 0.0)
+        with np.errstate(invalid="ignore"):
+            out.real[plus] = np.where(sign == 0, 0.0, np.inf * sign * np.cos(y))
+            out.imag[plus] = np.where((sign == 0) | (y == 0), 0.0, np.inf * sign * np.sin(y))
+    return out
+
+
+def _odd_values(g, s, out, where):
+    # out[where] for non-finite gamma g (1-d) at s: NaN for NaN, else the limits.
+    nan = np.isnan(g)
+    vals = np.full(g.shape, complex(np.nan, np.nan))
+    if not nan.all():
+        vals[~nan] = _at_infinity(g[~nan], s[~nan])
+    out[where] = vals
+
+
 def phi(gamma):
     """Pothole DAF Phi(gamma) of this shape, to machine precision.
 
@@ -250,8 +298,15 @@ def phi(gamma):
     scalar) is accepted; the result is complex128 of the same shape (a scalar for a
     scalar). Phi(0) = 0 exactly; NaN gives NaN. For Re(gamma) <= 700 there is no
     overflow; beyond, the result is computed in logarithmic form and is finite where
-    representable, otherwise +-inf in each component (never NaN).
+    representable, otherwise +-inf in each component (never NaN). Odd inputs (None,
+    strings, bool/object/masked arrays: TypeError; infinite gamma: the limits) follow the
+    rule in the module docstring.
     """
+    if type(gamma) in (float, complex, int):
+        g = complex(gamma)
+        if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
+            return np.complex128(_phi_scalar(g))
+    gamma = _numeric(gamma, "phi", "gamma", "iufc")
     if np.ndim(gamma) == 0:
         g = complex(gamma)
         if g.real <= 700.0 and abs(g) < 1e300:   # not NaN, not huge: the fast path
@@ -261,14 +316,20 @@ def phi(gamma):
         if np.all(np.abs(g) < 1e300) and np.all(g.real <= 700.0):
             values = [_phi_scalar(complex(v)) for v in g.reshape(-1)]
             return np.array(values, dtype=np.complex128).reshape(g.shape)
-    # NaN inputs and Re(gamma) > 709 produce NaN/inf by design; no warnings for them.
+    # Re(gamma) > 709 produces inf by design; no warnings for it.
     g = np.asarray(gamma, dtype=np.complex128)
     flat = g.reshape(-1)
     out = np.empty(flat.shape, dtype=np.complex128)
+    odd = np.flatnonzero(~np.isfinite(flat))
+    if odd.size:   # computed at gamma = 0, then replaced by the rule's values
+        flat = flat.copy()
+        flat[odd] = 0.0
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         # Blocks keep every temporary in cache: about 1.5x faster than one pass on 1e6.
         for start in range(0, flat.size, _BLOCK):
             _phi_block(flat[start:start + _BLOCK], out[start:start + _BLOCK])
+    if odd.size:
+        _odd_values(g.reshape(-1)[odd], np.ones(odd.size), out, odd)
     out = out.reshape(g.shape)
     return out[()] if out.ndim == 0 else out
 
@@ -534,16 +595,22 @@ def phi_partial(gamma, s):
     and s broadcast against each other (numpy rules); the result is complex128 of the
     broadcast shape (a scalar for scalars). Phi(gamma, 1) = phi(gamma) and
     Phi(gamma, 0) = 0 exactly. s outside [0, 1] or NaN raises ValueError. Accuracy is
-    verified over the closed left half-plane (|gamma| <= 1e4); NaN gamma gives NaN.
+    verified over the closed left half-plane (|gamma| <= 1e4); NaN gamma gives NaN, and
+    the other odd inputs (None, strings, bool/object/masked arrays: TypeError; infinite
+    gamma: the limits, -r(s) for Re(gamma) < +inf) follow the module docstring's rule.
     """
-    g = np.asarray(gamma, dtype=np.complex128)
-    x = np.asarray(s, dtype=np.float64)
+    g = np.asarray(_numeric(gamma, "phi_partial", "gamma", "iufc"), dtype=np.complex128)
+    x = np.asarray(_numeric(s, "phi_partial", "s", "iuf"), dtype=np.float64)
     ok = (x >= 0.0) & (x <= 1.0)
     if not np.all(ok):
         bad = x[~ok].flat[0] if x.ndim else x[()]
         raise ValueError("s must be in [0, 1] (fraction of the shape crossed); "
                          f"got {float(bad)!r}")
     shape = np.broadcast_shapes(g.shape, x.shape)
+    g_in = g
+    odd_g = ~np.isfinite(g)
+    if odd_g.any():   # computed at gamma = 0, then replaced by the rule's values
+        g = np.where(odd_g, 0.0, g)
     gf = g.reshape(-1)
     xs = np.broadcast_to(x, shape).reshape(-1)
     gb = np.broadcast_to(g, shape).reshape(-1)
@@ -569,5 +636,9 @@ def phi_partial(gamma, s):
             for start in range(0, xs.size, _BLOCK):
                 sl = slice(start, start + _BLOCK)
                 _partial_block(gb[sl], xs[sl], None, out[sl])
+    if odd_g.any():
+        where = np.flatnonzero(np.broadcast_to(odd_g, shape).reshape(-1))
+        g_odd = np.broadcast_to(g_in, shape).reshape(-1)[where]
+        _odd_values(g_odd, xs[where], out, where)
     out = out.reshape(shape)
     return out[()] if out.ndim == 0 else out

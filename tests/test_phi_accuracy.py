@@ -18,6 +18,7 @@ from stress import stress_points
 from dafgen import daf
 from dafgen.codegen.derive import closed_form
 from dafgen.codegen.shape_file import read_shape
+from dafgen.codegen.symbols import xi
 from dafgen.codegen.validate import validate
 
 EPS = 2.220446049250313e-16
@@ -192,3 +193,95 @@ def test_small_arrays_take_the_scalar_path_and_keep_their_shape(case):
     assert np.array_equal(small.ravel(), np.array([mod.phi(complex(v)) for v in z.ravel()]))
     worst, where = _worst(small.ravel(), z.ravel(), ref.phi_and_kappa)
     assert worst <= BAR, (name, worst, where)
+
+
+# --- odd inputs (issue 11 E): one rule for phi and phi_partial of every shape -----------
+
+ALL = [*ELEMENTARY, "circular_arc", "gaussian"]
+INF = math.inf
+
+
+def _r_exact(name, s):
+    """r̃(s) from the shape file's own pieces at 30 digits (not the generated shape())."""
+    valid = validate(read_shape(f"shapes/{name}.py").expr, name)
+    with mpmath.workdps(30):
+        for p in valid.pieces:
+            if float(sympy.N(p.lo)) <= s <= float(sympy.N(p.hi)):
+                return float(sympy.N(p.expr.subs(xi, sympy.Float(s, 30)), 30))
+    raise ValueError(s)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_odd_inputs_are_type_errors(name):
+    mod = daf(name)
+    bad_gamma = [None, "1+2j", b"1", True, np.array([True, False]), ["1j"],
+                 np.array([1j, None], dtype=object), np.ma.masked_array([1j, 2j], [True, False])]
+    for bad in bad_gamma:
+        for call in (lambda b: mod.phi(b), lambda b: mod.phi_partial(b, 0.5)):
+            with pytest.raises(TypeError, match=r"gamma must be a number or an array of "
+                                                r"numbers; got ") as info:
+                call(bad)
+            assert "\n" not in str(info.value)
+    for bad in [None, "0.5", np.array([0.5 + 0j]), np.array([True]), 0.5j,
+                np.ma.masked_array([0.5], [True])]:
+        with pytest.raises(TypeError, match=r"phi_partial: s must be a number or an array "
+                                            r"of numbers; got "):
+            mod.phi_partial(1j, bad)
+    # numbers of every numeric kind are accepted
+    assert mod.phi(np.int64(0)) == 0 and mod.phi(np.float32(0.0)) == 0
+    assert mod.phi_partial(np.array([0, 0]), np.array([1, 0])).tolist() == [0, 0]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_infinite_and_nan_gamma(name):
+    mod = daf(name)
+    # |γ| → ∞ with Re γ bounded above: Φ → −r̃(1) = 0, Φ(γ, s) → −r̃(s).
+    left = [complex(-INF, 0), complex(-INF, 5.0), complex(0, INF), complex(0, -INF),
+            complex(-3, INF), complex(-INF, -INF), complex(2.0, INF)]
+    out = mod.phi(np.array(left))
+    assert np.all(out == 0), out
+    assert mod.phi(-INF) == 0 and mod.phi(complex(0, INF)) == 0
+    for s in (0.0, 1e-3, 0.3, 0.5, 0.77, 1.0):
+        want = -_r_exact(name, s)
+        got = mod.phi_partial(np.array(left), s)
+        assert np.all(np.abs(got - want) <= 1e-15), (s, got, want)
+        assert np.all(got.imag == 0)
+        # the rule is the limit: Φ(γ, s) + r̃(s) ~ −r̃′(s)/γ, so at γ = −1e4 and s inside
+        # (every |r̃′| ≤ 5 there) the value is already within 1e-3 of it
+        if 0.1 < s < 0.9:
+            assert abs(mod.phi_partial(-1e4, s) - want) <= 1e-3
+    # Re γ = +inf, Im γ finite: infinite in the direction e^{i Im γ s} (r̃ > 0 near 0).
+    assert mod._SIGN0 == 1.0 and mod._NZ0 == 0.0
+    assert mod.phi(INF) == complex(INF, 0) and mod.phi(700.0).real > 1e250
+    v = mod.phi(np.array([complex(INF, 1.0), complex(INF, 2.0), complex(INF, -4.0)]))
+    assert v.tolist() == [complex(INF, INF), complex(-INF, INF), complex(-INF, INF)]
+    assert mod.phi_partial(complex(INF, 3.0), 0.5) == complex(INF, INF)   # cos 1.5, sin 1.5
+    assert mod.phi_partial(complex(INF, 3.0), 0.0) == 0
+    # No limit, or NaN in: NaN.
+    for z in (complex(INF, INF), complex(INF, -INF), complex(np.nan, INF), np.nan,
+              complex(1.0, np.nan)):
+        assert np.isnan(mod.phi(z)) and np.isnan(mod.phi(np.array([z, 1j]))[0])
+        assert np.isnan(mod.phi_partial(z, 0.4))
+    # Finite values beside odd ones are untouched (up to the last bit: a call of <= 8 finite
+    # values takes the plain-complex path, one with an odd value the array path).
+    z = np.array([-1 + 2j, -INF, np.nan, -0.5 - 30j])
+    for got, want in ((mod.phi(z)[[0, 3]], mod.phi(z[[0, 3]])),
+                      (mod.phi_partial(z, 0.3)[[0, 3]], mod.phi_partial(z[[0, 3]], 0.3))):
+        assert np.all(np.abs(got - want) <= 1e-15 * np.abs(want)), (got, want)
+
+
+def test_circular_arc_at_huge_gamma():
+    """|γ| ≥ 1.35e154 used to give exactly 0 (|γ|² overflowed in the end rays). Against
+    the exact Bessel form at the exact double γ = iy (π e^{iy/2} i J₁(y/2)), relative to
+    the envelope π·(4/(π y))^{1/2} of |Φ| (κ ~ |γ| makes the normwise bar vacuous here)."""
+    mod = daf("circular_arc")
+    ys = [1.3e154, 1.4e154, 3.3e170, 1e200, 2.5e250, 1e300, 1.7e308]
+    got = mod.phi(np.array([complex(0, y) for y in ys] + [complex(0, -y) for y in ys]))
+    for k, y in enumerate(ys):
+        with mpmath.workdps(40 + int(math.log10(y))):
+            x = mpmath.mpf(y) / 2
+            ref = complex(mpmath.pi * mpmath.expj(x) * 1j * mpmath.besselj(1, x))
+        env = math.pi * math.sqrt(4 / math.pi) / math.sqrt(y)     # no overflow at 1.7e308
+        assert abs(ref) > 1e-3 * env
+        assert abs(got[k] - ref) <= 1e-13 * env, (y, got[k], ref)
+        assert abs(got[k + len(ys)] - ref.conjugate()) <= 1e-13 * env

@@ -8,6 +8,7 @@ the removable points (:mod:`~dafgen.codegen.series`), and emit the code
 (:mod:`~dafgen.codegen.printer`, :mod:`~dafgen.codegen.render`).
 """
 
+import textwrap
 import time
 from dataclasses import dataclass
 
@@ -45,6 +46,42 @@ def _symmetric(expr):
             if abs(sympy.N(expr.subs(xi, p) - expr.subs(xi, 1 - p), 30)) > 1e-25:
                 return False
     return True
+
+
+def _expression_lines(text, width=96):
+    """``r(xi) = <text>`` for the module docstring, broken at spaces (sympy prints spaces
+    only between operands) into lines of at most ``width`` characters after the 4-space
+    indent; continuation lines are indented 8 more. A token longer than a line (a long
+    constant) is broken inside."""
+    first = "r(xi) = "
+    pad = " " * 8
+    lines = textwrap.wrap(text, width=width - len(first), break_long_words=True,
+                          break_on_hyphens=False)
+    if len(lines) > 1:
+        rest = textwrap.wrap(" ".join(lines[1:]), width=width - len(pad),
+                             break_long_words=True, break_on_hyphens=False)
+        lines = lines[:1] + rest
+    return [first + lines[0]] + [pad + line for line in lines[1:]]
+
+
+def _first_sign(pieces):
+    """(sign of r just after its first non-zero point, that point) at 50 digits: the
+    direction of Phi(gamma, s) as Re(gamma) -> +inf (the module's odd-input rule)."""
+    with mpmath.workdps(50):
+        for p in pieces:
+            f = sympy.lambdify(xi, p.expr, "mpmath")
+            lo = mpmath.mpf(sympy.N(p.lo, 60))
+            hi = mpmath.mpf(sympy.N(p.hi, 60))
+            samples = [f(lo + (hi - lo) * mpmath.mpf(k) / 64) for k in range(1, 65)]
+            if all(abs(v) < mpmath.mpf(10) ** -40 for v in samples):
+                continue            # r = 0 on this piece
+            h = mpmath.mpf(10) ** -25 * (hi - lo)
+            v = mpmath.re(f(lo + h))
+            if v == 0:
+                raise ShapeError("r vanishes to 25 digits just after a breakpoint where it "
+                                 "is not identically zero: its sign there is undefined")
+            return (1.0 if v > 0 else -1.0), float(lo)
+    raise ShapeError("r is identically zero")
 
 
 def _series_code(branch, fn):
@@ -117,6 +154,7 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
          "terms": str(len(b.coeffs)), "variable": '"h**2"' if b.even else '"h"'}
         for b in [zero, *disks]
     ] + [outer_meta]
+    sign0, nz0 = _first_sign(valid.pieces)
     ring_lo = min((abs(b.center) - b.radius for b in disks), default=0.0)
     ring_hi = max((abs(b.center) + b.radius for b in disks), default=0.0)
     code = render(
@@ -125,6 +163,9 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
         name=source.name,
         description=source.description,
         expression=str(valid.expr),
+        expression_lines=_expression_lines(str(valid.expr)),
+        sign0=number(sign0),
+        nz0=number(nz0),
         closed_form=closed_text,
         method=method,
         removable=removable,

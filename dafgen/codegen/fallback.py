@@ -28,7 +28,7 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen.codegen.printer import number, print_expr
+from dafgen.codegen.printer import number, print_expr, wrapped
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.series import choose_radius
 from dafgen.codegen.symbols import xi
@@ -94,7 +94,7 @@ class _Laguerre:
             return self._evaluate(z)
 
     def _evaluate(self, z):
-        u = np.conj(z) / (z.real**2 + z.imag**2)
+        u = 1.0 / z     # numpy's complex division is scaled: no overflow of |z|**2
         x0 = np.multiply.outer(u, self.t0)
         x1 = np.multiply.outer(u, self.t1)
         x1.real += 1.0
@@ -294,14 +294,24 @@ def _code(jac, bands, a0, a1, h0, h1):
         "def _end_rays(g, t0, w0, t1, w1):",
         "    # Phi = e^g g^-a0 sum w0 h0(t0/g) - (-1/g)^a1 sum w1 h1(1 + t1/g); in logs so",
         "    # that Re(g) > 700 overflows to +-inf instead of NaN.",
-        "    u = np.conj(g) / (g.real * g.real + g.imag * g.imag)",
+        "    # 1/g by numpy's scaled complex division: |g|**2 would overflow for |g| > 1.3e154.",
+        "    u = 1.0 / g",
         "    x = np.multiply.outer(u, t0)",
-        f"    i0 = np.broadcast_to({print_expr(h0, 'x')}, x.shape) @ w0",
+        f"    h = {wrapped(print_expr(h0, 'x'), 4, 'h = ')}",
+        "    i0 = np.broadcast_to(h, x.shape) @ w0",
         "    x = np.multiply.outer(u, t1)",
         "    x.real += 1.0",
-        f"    i1 = np.broadcast_to({print_expr(h1, 'x')}, x.shape) @ w1",
-        f"    first = np.exp(g + {number(float(a0))} * np.log(u) + np.log(i0))",
+        f"    h = {wrapped(print_expr(h1, 'x'), 4, 'h = ')}",
+        "    i1 = np.broadcast_to(h, x.shape) @ w1",
+        f"    lg = {number(float(a0))} * np.log(u) + np.log(i0)",
+        "    # e^{i Im g} apart (its argument reduced exactly): in one exponential with the",
+        "    # small phases of u and i0 added, |Im g| >= 1e16 would lose the phase. Real g and",
+        "    # Re g > 700 in one exponential (Phi real; +-inf per component, never NaN).",
+        "    first = np.exp(1j * g.imag) * np.exp(g.real + lg)",
         "    big = g.real > 700.0",
+        "    one = big | (g.imag == 0)",
+        "    if one.any():",
+        "        first[one] = np.exp(g[one] + lg[one])",
         "    if big.any():",
         "        return np.where(big, first, first - np.exp("
         f"{number(float(a1))} * np.log(-u)) * i1)",

@@ -213,7 +213,9 @@ def prepare(valid, where="<shape>", algebraic=False):
                 panels.append(_panel(f, a, w, radius, where))
     head = _end_series(first, False, a0, S_END, where) if sing0 else None
     d_t = S_END if sing1 else mpmath.mpf(panels[-1].w)     # analytic end: the last panel
-    tail = _end_series(last, True, a1, d_t, where)
+    # An end that is analytic (integer exponent, e.g. (1 - xi)**1 of sqrt(xi)*(1 - xi)) gets
+    # the plain Taylor series (alpha = 0): the template sums it in integer orders.
+    tail = _end_series(last, True, a1 if sing1 else sympy.Integer(0), d_t, where)
     bps = [float(sympy.N(p.lo, 30)) for p in pieces] + [1.0]
     gmax = float(Z_FRAC / S_END) if (sing0 or sing1) else None
     return PartialData(breakpoints=tuple(bps), panels=panels, head=head, tail=tail,
@@ -252,6 +254,23 @@ def _ints(values):
     return text.replace(".0,", ",").replace(".0\n", "\n").replace(".0)", ",)")
 
 
+def _breakpoints(values):
+    """The ``BREAKPOINTS = (...)`` statement and its comment, within 100 characters."""
+    items = [number(b) for b in values]
+    note = "# xi where the slope may jump, ends included"
+    one = f"BREAKPOINTS = ({', '.join(items)},)   {note}"
+    if len(one) <= 100:
+        return one
+    lines, line = [], "   "
+    for item in items:
+        if len(line) + len(item) + 2 > 100:
+            lines.append(line.rstrip())
+            line = "   "
+        line += " " + item + ","
+    lines.append(line.rstrip())
+    return note + "\nBREAKPOINTS = (\n" + "\n".join(lines) + "\n)"
+
+
 def context(data):
     """Template variables for the phi_partial section of the generated module."""
     kmax = max(len(p.coeffs) for p in data.panels)
@@ -280,7 +299,7 @@ def context(data):
                          "analytic": False, "coeffs": _array(es.coeffs),
                          "inv_gamma": _array(ig), "terms": str(k), "taylor": str(jn)})
     return {
-        "breakpoints": ", ".join(number(b) for b in data.breakpoints),
+        "breakpoints_code": _breakpoints(data.breakpoints),
         "panel_a": _array([p.a for p in data.panels]),
         "panel_w": _array([p.w for p in data.panels]),
         "panel_c": [_array(p.coeffs, indent=4) for p in data.panels],
