@@ -25,8 +25,9 @@ behind); the after-passage harmonics (``contact_force``, ``total_peak``) use t �
 T_end = the time the last contact leaves the last feature (``passage_time``).
 
 Footprint: ``traverse(..., footprint=L)`` replaces every profile by its exact moving average
-over L (:meth:`dafgen.profile.Profile.moving_average`); library-shape features are refused
-with a footprint until the generated modules provide the shape's antiderivative.
+over L (:meth:`dafgen.profile.Profile.moving_average`) and every library shape by the moving
+average of its module (:class:`dafgen.footprint.MovingAverage`, exact through the shape's
+own Φ and Φ(γ, s)).
 """
 
 from __future__ import annotations
@@ -220,21 +221,23 @@ class Road:
         """The road as seen by a tire of contact length ``length`` [m]: every profile
         feature replaced by its moving average (:meth:`Profile.moving_average`), placed at
         the same position (the averaged feature is ``length`` longer; time origin shifted by
-        L/(2v), see :func:`traverse`). Averaged features may overlap (the superposition
-        stays exact). Library-shape features are refused (no antiderivative yet)."""
+        L/(2v), see :func:`traverse`), and every library-shape feature by
+        :class:`dafgen.footprint.MovingAverage` of its module (width b + L, same position and
+        depth). Averaged features may overlap (the superposition stays exact)."""
         ok = isinstance(length, (int, float, np.floating, np.integer)) and \
             not isinstance(length, bool) and np.isfinite(length) and length > 0
         if not ok:
             raise ValueError(f"footprint (tire contact length) must be a number > 0 m; got "
                              f"{length!r}")
+        from dafgen.footprint import MovingAverage
+
         items = []
         for f in self.features:
-            if f.profile is None:
-                raise ValueError(
-                    f"footprint= with {f.label}: a library shape's moving average needs its "
-                    "antiderivative, which the generated modules do not provide yet; use "
-                    "Profile.from_shape(shape, depth, width) (sampled) for a footprint")
-            items.append((f.position, f.profile.moving_average(float(length))))
+            if f.profile is None:  # library shape: r̄ of width b + L, exact (dafgen.footprint)
+                items.append((f.position, MovingAverage(f.module, float(length) / f.width),
+                              f.depth, f.width + float(length)))
+            else:
+                items.append((f.position, f.profile.moving_average(float(length))))
         return Road(items, _allow_overlap=True)
 
     # ------------------------------------------------------------------ geometry
@@ -436,9 +439,8 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto"):
     so with a footprint **t = 0 when the front edge of the first contact patch reaches road
     position 0** (its centre is L/2 behind). After the passage each harmonic is the point
     contact's times sinh(γc/2)/(γc/2), c = L/b, with that shifted time origin (tested).
-    Library-shape features with a footprint need the shape's antiderivative, which the
-    generated modules do not provide yet: they are refused with a ValueError (sample the
-    shape with ``Profile.from_shape`` to use a footprint, at the stated sampling error).
+    Library-shape features with a footprint become their exact moving average
+    (:class:`dafgen.footprint.MovingAverage`, width b + L, starting at the same position).
 
     ``engine``: "auto" (default) computes the extremes of a road whose features are all
     profiles (and a vehicle whose modes all decay) by the node march of

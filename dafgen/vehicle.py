@@ -486,7 +486,7 @@ class Vehicle:
         return np.einsum("goi,...gi->...og", self._H, E)
 
     # ------------------------------------------------------------------ forces
-    def pothole(self, shape, depth, width, speed):
+    def pothole(self, shape, depth, width, speed, footprint=None):
         """Tire forces after passing a pothole; see :class:`dafgen.response.PotholeResponse`.
 
         Parameters
@@ -500,8 +500,24 @@ class Vehicle:
         speed : array_like
             Vehicle speed v > 0 [m/s].
 
+        footprint : float, optional
+            Tire contact length L [m] > 0: every tire follows the centred moving average of
+            the road over L (:mod:`dafgen.footprint`, exact through the shape's own Φ). Then
+            depth and width must be single numbers (speed may be an array), the result is
+            that of :func:`dafgen.road.traverse` over the one-feature road, and t = 0 is the
+            moment the FRONT edge of the first contact patch reaches the pothole's start.
+
         depth, width and speed broadcast together.
         """
+        if footprint is not None:
+            from dafgen.road import Road, traverse
+
+            if np.ndim(depth) or np.ndim(width):
+                raise ValueError("pothole(..., footprint=L): give one depth and one width "
+                                 "(the speeds may be an array); for several widths call it "
+                                 "per width, or build a dafgen.Road")
+            return traverse(self, Road([(0.0, shape, depth, width)]), speed,
+                            footprint=footprint)
         from dafgen.response import PotholeResponse
 
         return PotholeResponse(self, shape, depth, width, speed)

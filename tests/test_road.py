@@ -380,8 +380,10 @@ def test_bad_roads():
         with pytest.raises(ValueError, match=r"footprint \(tire contact length\) must be a "
                                              r"number > 0 m"):
             traverse(qc, prof, 10.0, footprint=bad)
-    with pytest.raises(ValueError, match="footprint= with feature 1 .*Profile.from_shape"):
-        traverse(qc, Road([(0.0, cos, 0.01, 0.5)]), 10.0, footprint=0.2)
+    for bad in (0.0, -0.1, float("nan")):  # library shapes take footprints too (issue 10)
+        with pytest.raises(ValueError, match=r"footprint \(tire contact length\) must be a "
+                                             r"number > 0 m"):
+            traverse(qc, Road([(0.0, cos, 0.01, 0.5)]), 10.0, footprint=bad)
     with pytest.raises(ValueError, match="speed must be > 0"):
         traverse(qc, prof, -1.0)
     with pytest.raises(ValueError, match="road must be a dafgen.Road or a dafgen.Profile"):

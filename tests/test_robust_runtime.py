@@ -195,11 +195,22 @@ def test_forces_profile_and_road_match_the_api(capsys, source, footprint):
     assert "road position 0" in d["conventions"]["time"]
 
 
-def test_forces_road_footprint_with_library_shapes_refused(capsys):
-    """dafgen.road refuses a footprint over library shapes (no antiderivative yet): exit 2."""
+def test_forces_road_footprint_with_library_shapes(capsys):
+    """A footprint over a road of library shapes (issue 10 item 4, dafgen.footprint): the
+    CLI gives the same event peaks as the API, and a 0.25 m footprint lowers them."""
+    from dafgen.road import Road, traverse
+
     code, out, err = run(capsys, "forces", "--vehicle", "half-car", "--road", ROAD, "--speed",
-                         "15", "--footprint", "0.25")
-    assert code == 2 and out == "" and "antiderivative" in err and err.count("\n") == 1
+                         "15", "--footprint", "0.25", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    road = Road.read(ROAD)
+    hc = models.half_car()
+    with_fp = traverse(hc, road, 15.0, footprint=0.25)
+    point = traverse(hc, road, 15.0)
+    got = [c["event_peak_n"] for c in d["contacts"]]
+    assert np.allclose(got, np.asarray(with_fp.event_peak).ravel(), rtol=1e-12, atol=0)
+    assert np.all(np.asarray(with_fp.event_peak) < np.asarray(point.event_peak))
 
 
 def test_forces_profile_units(capsys, tmp_path):
