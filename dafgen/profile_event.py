@@ -356,6 +356,16 @@ class ProfileEvent:
             J2[1:] = 2.0 * (np.abs(C[1:] - C[:-1]) @ M2.T + (np.abs(C[1:]) + np.abs(C[:-1]))
                             @ M3.T)
         t["CJ1"], t["CJ2"] = np.cumsum(J1, axis=0).T, np.cumsum(J2, axis=0).T  # (m, n)
+        aG = np.abs(G)
+        N1 = aG @ np.abs(lam[:, None] * T.d2 + T.d1)
+        N2 = aG @ np.abs(T.d2)
+        H1 = np.zeros_like(J1)
+        H2 = np.zeros_like(J1)
+        if n > 1:
+            H1[1:] = np.abs(B[1:] - Bb[:-1]) @ N1.T
+            H2[1:] = 2.0 * (np.abs(C[1:] - C[:-1]) @ N2.T)
+        # (used for linear pieces only, C = 0: the jumps of w are (λ d2 + d1)·Δṙ)
+        t["CK1"], t["CK2"] = np.cumsum(H1, axis=0).T, np.cumsum(H2, axis=0).T
         t["aGl"] = aGl
         self._tab = t
         return t
@@ -381,9 +391,10 @@ class ProfileEvent:
         coefs = np.concatenate([A, B, C], axis=1) if quad else np.concatenate([A, B], axis=1)
         G = T.G
         Ki = T.K_int
-        # Re(G q) and Re(G λ² q) from q.view(float): rows of one wide product
+        # Re(G q) (and Re(G λ² q) for quadratic pieces) from q.view(float): one wide product
         RG = np.concatenate([_real_matrix(G), _real_matrix(G * (lam * lam)[None, :])],
-                            axis=1).T
+                            axis=1).T if quad else _real_matrix(G).T  # Re(G q) (, Re(G λ² q))
+        absG = np.abs(G)
         aGl = tab["aGl"]
         dX = self._dX
         vb = v[None, None, :]
@@ -425,41 +436,63 @@ class ProfileEvent:
             q = bq[nk].copy()
             cps[k0 // Jc:(k1 + Jc - 1) // Jc] = bq[0:nk:Jc]
             flat = bq.reshape((nk + 1) * Nc, p).view(float)
-            FG = (RG @ flat.T).reshape(2 * m, nk + 1, Nc)
+            FG = (RG @ flat.T).reshape(-1, nk + 1, Nc)
             sl = slice(k0, k1)
             np.add(FG[:m], Dn[:, k0:k1 + 1, None], out=Fn[:, k0:k1 + 1])
-            # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
-            # exact at every Jc-th node, then carried with the rigorous jump bounds (the
-            # largest carried value of a checkpoint group serves the whole group)
-            F2 = FG[m:, :-1]
-            F2 += tab["T2a"][:, sl, None]
-            F2 += vb * tab["T2b"][:, sl, None]
-            if quad:
-                F2 += v2 * tab["T2c"][:, sl, None]
-            out_b = bump[:, sl]
-            np.abs(F2, out=out_b)
-            if uniform:
-                out_b *= fac_u
+            if quad:  # moving averages: the tighter bound through the exact F″(0+)
+                # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
+                # exact at every Jc-th node, then carried with the rigorous jump bounds (the
+                # largest carried value of a checkpoint group serves the whole group)
+                F2 = FG[m:, :-1]
+                F2 += tab["T2a"][:, sl, None]
+                F2 += vb * tab["T2b"][:, sl, None]
+                if quad:
+                    F2 += v2 * tab["T2c"][:, sl, None]
+                out_b = bump[:, sl]
+                np.abs(F2, out=out_b)
+                if uniform:
+                    out_b *= fac_u
+                else:
+                    out_b *= (1.0 + 1e-9) / 8.0 * iv2
+                    out_b *= (dX[sl] * dX[sl])[None, :, None]
+                rows = np.arange(k0, k1, Jc)
+                ng = rows.size
+                Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
+                Wc += lam * lam * bq[0:nk:Jc]
+                Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
+                lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
+                Scp += vb * (tab["CJ1"][:, lastg] - tab["CJ1"][:, rows])[:, :, None]
+                Scp += v2 * (tab["CJ2"][:, lastg] - tab["CJ2"][:, rows])[:, :, None]
+                # τ S L²/8 with τ ≤ L = ΔX/v: (1 + 1e-9) S ΔX³/(8 v³), ΔX the group's largest
+                dmax = np.maximum.reduceat(dX[sl], rows - k0)
+                Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 3)[None, :, None] * (iv2 / v)
+                full = (nk // Jc) * Jc
+                if full:
+                    ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
+                    ob += Scp[:, :full // Jc, None, :]
+                if full < nk:
+                    out_b[:, full:] += Scp[:, -1:, :]
             else:
-                out_b *= (1.0 + 1e-9) / 8.0 * iv2
-                out_b *= (dX[sl] * dX[sl])[None, :, None]
-            rows = np.arange(k0, k1, Jc)
-            ng = rows.size
-            Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
-            Wc += lam * lam * bq[0:nk:Jc]
-            Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
-            lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
-            Scp += vb * (tab["CJ1"][:, lastg] - tab["CJ1"][:, rows])[:, :, None]
-            Scp += v2 * (tab["CJ2"][:, lastg] - tab["CJ2"][:, rows])[:, :, None]
-            # τ S L²/8 with τ ≤ L = ΔX/v: (1 + 1e-9) S ΔX³/(8 v³), ΔX the group's largest
-            dmax = np.maximum.reduceat(dX[sl], rows - k0)
-            Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 3)[None, :, None] * (iv2 / v)
-            full = (nk // Jc) * Jc
-            if full:
-                ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
-                ob += Scp[:, :full // Jc, None, :]
-            if full < nk:
-                out_b[:, full:] += Scp[:, -1:, :]
+                # linear pieces: |F″| ≤ Σ|G||w| on the interval, w = q″ (w′ = λw inside): |w|
+                # exact at every Jc-th node, carried over the group's nodes by the rigorous
+                # jump bounds; one value per group (cheaper, and here as effective)
+                out_b = bump[:, sl]
+                rows = np.arange(k0, k1, Jc)
+                ng = rows.size
+                Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
+                Wc += lam * lam * bq[0:nk:Jc]
+                Scp = (absG @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
+                lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
+                Scp += vb * (tab["CK1"][:, lastg] - tab["CK1"][:, rows])[:, :, None]
+                Scp += v2 * (tab["CK2"][:, lastg] - tab["CK2"][:, rows])[:, :, None]
+                dmax = np.maximum.reduceat(dX[sl], rows - k0)
+                Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 2)[None, :, None] * iv2
+                full = (nk // Jc) * Jc
+                if full:
+                    ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
+                    ob[...] = Scp[:, :full // Jc, None, :]
+                if full < nk:
+                    out_b[:, full:] = Scp[:, -1:, :]
             # per block and kind (passage/free): the best one-sided end values and the
             # largest bounds, while the block is in cache
             for r0, r1, kind in self._segments(k0, k1):
