@@ -13,7 +13,8 @@ b ∈ [0.05, 3] m × speeds v ∈ [2, 40] m/s:
    all from one search) on an ``--event-grid`` × ``--event-grid`` sub-grid of the same
    ranges, extrapolated to the full grid, against whole-event time integration of the same
    sample (``dafgen.simulate`` with ``t_event``, DOP853 rtol 1e-12, passage + 1 s), and the
-   agreement of ``force(t)`` with it.
+   agreement of ``force(t)`` with it; and the same sub-grid with ``phi_partial`` at every
+   sample (the march of Φ switched off), as a baseline in the same process.
 
 Also prints the grid time relative to one complex ``np.exp`` over the same number of
 (point, mode) values, as a machine-independent yardstick.
@@ -145,6 +146,17 @@ def main(argv=None):
           f"{worst_ev:.2e}")
     print(f"  passage peak > after-T_p peak in {during:.1%} of the (case, axle) values; "
           f"event peak max {np.max(ep):.4g} N")
+    # the same sub-grid with Φ from phi_partial at every sample and refinement iterate (the
+    # march of dafgen.event switched off): the march's own gain, same process
+    t0 = time.perf_counter()
+    ev0 = veh.pothole(shape, depth, ew, es)
+    for f in ev0._whole().features:
+        f["march"] = False
+    ep0 = ev0.event_peak
+    t_off = time.perf_counter() - t0
+    print(f"  with phi_partial at every sample : {t_off / (ne * ne) * 1e6:8.1f} us per case, "
+          f"{t_off / t_event:.2f} x the marched search; results equal to "
+          f"{np.max(np.abs(ep0 - ep) / np.max(np.abs(ep0))):.1e}")
 
 
 if __name__ == "__main__":

@@ -786,15 +786,26 @@ def _re_matmul(q, Gs):
     return rows_matmul(np.ascontiguousarray(q, dtype=complex).view(float), Gs)
 
 
-def _phi_exact(mod, gamma_c, s, phi1_c):
+def _phi_exact(mod, gamma_c, s, phi1_c, case=None):
     """Φ(γ, s) (n, p) by ``phi_partial``, except Φ(γ, 0) = 0 and Φ(γ, 1) = Φ(γ) (``phi``, the
-    values ``phi1_c`` already computed; the generated modules guarantee both identities)."""
+    values ``phi1_c`` already computed; the generated modules guarantee both identities).
+    With ``case`` (n,), points of the same case at the same s (the end of one segment is the
+    start of the next) take one evaluation."""
     out = np.zeros((s.size, gamma_c.shape[1]), dtype=complex)
     one = s == 1.0
     out[one] = phi1_c[one]
     rest = np.flatnonzero((s != 0.0) & ~one)
-    if rest.size:
-        out[rest] = mod.phi_partial(gamma_c[rest], s[rest][:, None])
+    if rest.size == 0:
+        return out
+    if case is not None and rest.size > 1:
+        o = rest[np.lexsort((s[rest], case[rest]))]
+        new = np.r_[True, (case[o][1:] != case[o][:-1]) | (s[o][1:] != s[o][:-1])]
+        if not new.all():
+            first = o[new]
+            vals = np.asarray(mod.phi_partial(gamma_c[first], s[first][:, None]))
+            out[o] = vals[np.cumsum(new) - 1]
+            return out
+    out[rest] = mod.phi_partial(gamma_c[rest], s[rest][:, None])
     return out
 
 
@@ -828,7 +839,8 @@ def _phi_march(mod, gamma, case, s, j, phi1):
     mids = starts + n1 // 2
     G = starts.size
     exact_at = np.concatenate([starts, mids, ends])
-    Pex = _phi_exact(mod, gamma_c[exact_at], s[exact_at], phi1[case[exact_at]])
+    Pex = _phi_exact(mod, gamma_c[exact_at], s[exact_at], phi1[case[exact_at]],
+                     case[exact_at])
     P0, Pmid, Pend = Pex[:G], Pex[G:2 * G], Pex[2 * G:]
     s0 = s[starts]
     delta = (s[ends] - s0) / n1
