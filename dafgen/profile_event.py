@@ -107,6 +107,7 @@ class ProfileEvent:
                     raise ValueError("ProfileEvent: features must be the same for every speed")
         self._whole = None
         self._result = None
+        self._keep_last = False
         self._build_events()
 
     # ------------------------------------------------------------------ geometry
@@ -512,8 +513,9 @@ class ProfileEvent:
         scale = np.max([np.maximum(sg[3], -sg[4]) for sg in segs], axis=0)  # (m, Nc)
         tol = _REL * np.max(scale, axis=0) + 1e-300  # (Nc,)
         ctx = dict(v=v, cps=cps, Jc=Jc, a_fac=a_fac, Wf=Wf, Vf=Vf, coefs=coefs)
-        self._last_ctx = ctx  # (the last chunk: for inspection and the tests)
-        self._last_bounds = (bump, bump)  # K L²/8 per interval (both signs)
+        if self._keep_last:  # the last chunk's state and bounds, for the tests
+            self._last_ctx = ctx
+            self._last_bounds = (bump, bump)  # K L²/8 per interval (both signs)
         X = self._X
         combos = []  # (sign, name, kind): one search group each
         g_best, g_bt, g_bn, cand_all = [], [], [], []

@@ -156,6 +156,7 @@ def test_curvature_bound_holds(vehicle, footprint):
     v = np.array([2.5, 8.0, 27.0])
     res = traverse(veh, prof, v, footprint=footprint)
     w = res._whole()
+    w._keep_last = True
     w.extremes()
     ctx = w._last_ctx
     bump_hi, bump_lo = w._last_bounds
