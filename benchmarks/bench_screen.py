@@ -8,14 +8,16 @@ examples/fleet/fleet.toml (car, bus, 2-axle truck, 5-axle articulated truck; 3 s
 from the speed limit). Each mode runs in a fresh child process so that its peak memory (max
 resident set size, getrusage RUSAGE_CHILDREN) is its own:
 
-* in-process: ``screen_to_files`` writing Parquet + GeoJSON, in chunks of rows // 10 rows
-  (the same chunks for every mode, so that Dask has 10 partitions for 2 workers);
+* in-process: ``screen_to_files`` writing Parquet + GeoJSON, in chunks of 20 000 rows (the
+  CLI's default; the same chunks for every mode, so Dask has rows / 20 000 partitions);
 * Dask: the same on a 2-worker ``distributed.LocalCluster`` (127.0.0.1); the peak memory
   of each worker process is read on the worker (getrusage RUSAGE_SELF) before it closes;
-* baseline (same child as in-process, same cases): ``vehicle.pothole`` called directly per
-  (vehicle, shape, chunk) with the speeds, reading event_peak/max_load/min_load/lift_off,
-  with no parsing, bookkeeping or writing. The ratio screening / baseline is the cost of
-  everything the screening adds.
+* baseline (same child as in-process): ``vehicle.pothole`` called directly per (vehicle,
+  shape, chunk) at unit depth on the chunk's distinct (width, speed limit) pairs (the work
+  the screening gives the runtime: forces are linear in depth), reading max/min force, with
+  no parsing, bookkeeping or writing; screening / baseline is the cost of everything the
+  screening adds. "naive" is every row its own case (no depth scaling), timed on the first
+  chunk and extrapolated: what the deduplication saves.
 
 Times are wall-clock seconds on this machine (2 cores); ratios are within one run.
 """
@@ -48,7 +50,8 @@ def _child(mode, survey, out_dir, chunk_rows):
         res["screen_s"] = time.perf_counter() - t
         res["failed"] = rep.n_failed
         res["lift_off"] = rep.n_lift_off
-        # baseline: the runtime alone on the same cases, one call per (vehicle, shape, chunk)
+        # baseline: the runtime alone on the same work the screening gives it, one call per
+        # (vehicle, shape, chunk) at unit depth on the chunk's distinct (width, speed limit)
         import pandas as pd
 
         from dafgen.library import daf
@@ -56,19 +59,30 @@ def _child(mode, survey, out_dir, chunk_rows):
 
         fleet = load_fleet(FLEET)
         df = pd.read_csv(survey, comment="#")
-        t = time.perf_counter()
-        for s in range(0, len(df), chunk_rows):
-            c = df.iloc[s:s + chunk_rows]
+
+        def runtime(c, distinct):
             for sh, g in c.groupby("shape", sort=True):
                 d = g["depth_mm"].to_numpy() * 1e-3
                 w = g["width_mm"].to_numpy() * 1e-3
                 lim = g["speed_limit_kmh"].to_numpy() / 3.6
+                if distinct:
+                    u = np.unique(np.c_[w, lim], axis=0)
+                    d, w, lim = np.ones(len(u)), u[:, 0], u[:, 1]
                 for fv in fleet.vehicles:
                     r = fv.vehicle.pothole(daf(sh), d[:, None], w[:, None],
                                            fv.speed_grid(lim))
-                    np.asarray(r.event_peak), np.asarray(r.max_load)
-                    np.asarray(r.min_load), np.asarray(r.lift_off)
+                    np.asarray(r.max_force), np.asarray(r.min_force)
+
+        t = time.perf_counter()
+        n_chunks = 0
+        for s in range(0, len(df), chunk_rows):
+            runtime(df.iloc[s:s + chunk_rows], True)
+            n_chunks += 1
         res["baseline_s"] = time.perf_counter() - t
+        # without the depth scaling: every row its own case (first chunk, extrapolated)
+        t = time.perf_counter()
+        runtime(df.iloc[:chunk_rows], False)
+        res["naive_s"] = (time.perf_counter() - t) * n_chunks
     else:
         import logging
 
@@ -109,15 +123,13 @@ def _run(mode, survey, out_dir, chunk_rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rows", type=int, default=100_000)
-    ap.add_argument("--chunk-rows", type=int, default=None,
-                    help="rows per chunk (default rows // 10, so that Dask has 10 partitions "
-                         "for its 2 workers; both modes use the same chunks)")
+    ap.add_argument("--chunk-rows", type=int, default=20_000,
+                    help="rows per chunk (default 20000, the CLI's; both modes use the same "
+                         "chunks, so Dask has rows / chunk partitions)")
     ap.add_argument("--child", default=None)
     ap.add_argument("--survey", default=None)
     ap.add_argument("--out-dir", default=None)
     a = ap.parse_args()
-    if a.chunk_rows is None:
-        a.chunk_rows = max(1, a.rows // 10)
     if a.child:
         _child(a.child, a.survey, a.out_dir, a.chunk_rows)
         return
@@ -134,8 +146,10 @@ def main():
         print(f"in-process  {ip['screen_s']:7.1f} s  ({1e6 * ip['screen_s'] / cases:.1f} µs/case)"
               f"  peak RSS {ip['maxrss_mb']:.0f} MB  failed rows {ip['failed']}  lift-off rows "
               f"{ip['lift_off']}")
-        print(f"baseline    {ip['baseline_s']:7.1f} s  (vehicle.pothole alone, same cases)  "
-              f"screening / baseline = {ip['screen_s'] / ip['baseline_s']:.3f}")
+        print(f"baseline    {ip['baseline_s']:7.1f} s  (vehicle.pothole alone on the distinct "
+              f"cases)  screening / baseline = {ip['screen_s'] / ip['baseline_s']:.3f}")
+        print(f"naive       {ip['naive_s']:7.1f} s  (every row its own case; first chunk, "
+              f"extrapolated)  naive / screening = {ip['naive_s'] / ip['screen_s']:.2f}")
         dk = _run("dask", survey, tmp, a.chunk_rows)
         w = ", ".join(f"{x:.0f}" for x in dk["worker_maxrss_mb"])
         print(f"Dask 2 wkr  {dk['screen_s']:7.1f} s  largest process peak RSS "

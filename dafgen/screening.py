@@ -673,29 +673,74 @@ def _event_quantities(fv, shape, depth, width, speed, package):
     """Whole-event quantities of one (vehicle, shape) group, each shaped (k, S, m).
 
     The forces are linear in the depth (Eq. 1 is linear and the road is −depth·r̃), so the
-    runtime is called once per DISTINCT (width, speed) pair of the group at unit depth, and
-    each row's signed extremes are its depth times those: F = depth·F₁, so max F =
-    depth·max F₁, min F = depth·min F₁ (depth > 0), event_peak = max(max F, −min F),
-    max_load = static_load − min F, min_load = static_load − max F, lift-off where
-    min_load < 0. Surveys record widths to a mm and speeds come from a few limits, so a
-    chunk of 10⁴ rows has a few thousand distinct pairs per shape."""
+    runtime is called at unit depth, once per DISTINCT (width, speed) pair, and each row's
+    signed extremes are its depth times those: F = depth·F₁, so max F = depth·max F₁,
+    min F = depth·min F₁ (depth > 0), event_peak = max(max F, −min F), max_load =
+    static_load − min F, min_load = static_load − max F, lift-off where min_load < 0.
+    Surveys record widths to a mm and speeds come from a few limits, so pairs repeat a lot.
+    With ``CROSS_CHUNK`` the unit-depth extremes are kept between chunks in this process
+    (:data:`_UNIT_CACHE`, bounded by ``CACHE_PAIRS``) and only new pairs are computed."""
     from dafgen.library import daf
 
     k, S = speed.shape
-    key = np.concatenate([np.asarray(width, float).reshape(k, 1), speed], axis=1)
-    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    pairs = np.stack([np.broadcast_to(np.asarray(width, float).reshape(k, 1), (k, S)),
+                      speed], axis=-1).reshape(-1, 2)
+    uniq, inv = np.unique(pairs, axis=0, return_inverse=True)
     inv = inv.reshape(-1)
     u = uniq.shape[0]
-    if u * S < _MIN_CASES:
-        uniq = np.concatenate([uniq, np.repeat(uniq[:1], -(-_MIN_CASES // S) - u, axis=0)])
-    r = fv.vehicle.pothole(daf(shape, package), 1.0, uniq[:, :1], uniq[:, 1:])
+    m = fv.n_contacts
+    hi, lo = np.empty((u, m)), np.empty((u, m))
+    cache = _unit_cache(fv, shape, package) if CROSS_CHUNK else None
+    if cache is not None:
+        known = [cache.get((w, v)) for w, v in uniq.tolist()]
+        todo = np.array([i for i, e in enumerate(known) if e is None], dtype=int)
+        for i, e in enumerate(known):
+            if e is not None:
+                hi[i], lo[i] = e
+    else:
+        todo = np.arange(u)
+    if todo.size:
+        q = uniq[todo]
+        if todo.size < _MIN_CASES:
+            q = np.concatenate([q, np.repeat(q[:1], _MIN_CASES - todo.size, axis=0)])
+        r = fv.vehicle.pothole(daf(shape, package), 1.0, q[:, 0], q[:, 1])
+        hi[todo] = np.asarray(r.max_force).reshape(-1, m)[:todo.size]
+        lo[todo] = np.asarray(r.min_force).reshape(-1, m)[:todo.size]
+        if cache is not None:
+            if len(cache) + todo.size > CACHE_PAIRS:
+                cache.clear()
+            for i in todo.tolist():
+                cache[tuple(uniq[i].tolist())] = (hi[i].copy(), lo[i].copy())
     d = np.asarray(depth, float).reshape(k, 1, 1)
-    hi = d * np.asarray(r.max_force)[:u][inv]
-    lo = d * np.asarray(r.min_force)[:u][inv]
+    hi = d * hi[inv].reshape(k, S, m)
+    lo = d * lo[inv].reshape(k, S, m)
     static = np.asarray(fv.static_load, float)
     min_load = static - hi
     return {"event_peak": np.maximum(hi, -lo), "max_load": static - lo,
             "min_load": min_load, "lift_off": min_load < 0}
+
+
+CROSS_CHUNK = False
+"""Keep unit-depth extremes between chunks (see :func:`_event_quantities`)."""
+
+CACHE_PAIRS = 1_000_000
+"""At most this many (width, speed) pairs per (vehicle, shape) kept (then the cache restarts):
+about 16·m bytes each."""
+
+_UNIT_CACHE: dict = {}
+
+
+def _unit_cache(fv, shape, package):
+    """The per-process cache of one (vehicle, shape, package): keyed by the vehicle's modal
+    data (content, not identity: Dask workers get copies)."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for a in fv.vehicle.modal_terms():
+        a = np.ascontiguousarray(a)
+        h.update(str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+    key = (h.hexdigest(), str(shape), str(package))
+    return _UNIT_CACHE.setdefault(key, {})
 
 
 # ============================================================================ splitting
