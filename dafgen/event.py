@@ -147,9 +147,17 @@ class WholeEvent:
                     "there; use a shape with finite slopes or a vehicle without tire damping")
             damped = [bool(np.any(terms.C_int[:, i] != 0)) for i in range(terms.l.size)]
             # Φ may be marched along a segment (_phi_march) where the shape is smooth inside
-            # every piece up to its ends: not for a profile (its own cheap Φ) nor for a shape
-            # whose slope is unbounded at a breakpoint (√ at the ends of the circular arc)
-            march = not hasattr(mod, "phi_nodes") and bool(np.all(np.isfinite(edge_slopes)))
+            # every piece up to its ends and cheap to evaluate (6 shape values per sample
+            # replace one phi_partial value per sample and mode): generated modules (the
+            # one-expression shape, EXPRESSION), not a profile (its own cheap Φ), not a
+            # shape whose slope is unbounded at a breakpoint (√ at the ends of the circular
+            # arc), not a derived module such as a moving average (dafgen.footprint: every
+            # shape value is itself a quadrature, 16 µs). A module may say EVENT_MARCH =
+            # True/False itself.
+            march = getattr(mod, "EVENT_MARCH", None)
+            if march is None:
+                march = hasattr(mod, "EXPRESSION") and not hasattr(mod, "phi_nodes")
+            march = bool(march) and bool(np.all(np.isfinite(edge_slopes)))
             self.features.append(dict(x0=x0, a=a, b=b, mod=mod, gamma=gamma, E=E, phi1=phi1,
                                       amp_after=amp_after, damped=damped, march=march,
                                       bp=np.asarray(mod.BREAKPOINTS, dtype=float)))

@@ -133,3 +133,26 @@ def test_extremes_with_march_equal_the_phi_partial_path(vname, shape):
     for key in ("window_max", "window_min", "passage_max", "passage_min"):
         scale = np.max(np.abs(np.stack([ref["window_max"], ref["window_min"]])), axis=0)
         assert np.max(np.abs(new[key] - ref[key]) / scale) <= 1e-9, key
+
+
+def test_march_only_where_the_shape_is_cheap_and_smooth():
+    """Generated modules march; a moving average (each shape value a quadrature), a profile
+    and the circular arc (unbounded edge slope, no tire damping here) keep phi_partial; a
+    module may decide itself (EVENT_MARCH)."""
+    import types
+
+    qc = models.quarter_car(c2=0.0)  # no tire damping, so the arc is accepted
+    hc = models.half_car()
+    assert qc.pothole("cosine", 0.02, 0.5, 10.0)._whole().features[0]["march"]
+    assert not qc.pothole("circular_arc", 0.02, 0.5, 10.0)._whole().features[0]["march"]
+    fp = hc.pothole("triangle", 0.02, 0.4, [10.0], footprint=0.25)._whole()
+    assert not fp.features[0]["march"]
+    mod = daf("cosine")
+    off = types.SimpleNamespace(**{k: getattr(mod, k) for k in (
+        "phi", "phi_partial", "shape", "slope", "BREAKPOINTS", "END_LEVEL", "EXPRESSION")},
+        EVENT_MARCH=False)
+    w = WholeEvent(hc.modal_terms(), [ev.Feature(0.0, -0.02, 0.5, off)], np.array([10.0]))
+    assert not w.features[0]["march"]
+    ref = hc.pothole("cosine", 0.02, 0.5, 10.0)._whole().extremes()
+    got = w.extremes()
+    assert np.allclose(got["window_max"], ref["window_max"], rtol=1e-12, atol=0)
