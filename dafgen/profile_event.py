@@ -741,8 +741,10 @@ class ProfileEvent:
             if np.any(conc):
                 k = np.flatnonzero(conc & (ga > 0) & (gb < 0))
                 if k.size:
+                    lk = b[k] - a[k]  # ±F″ ∈ [ha − K3 L, ha + K3 L] < 0 there
                     self._newton(ctx, q0b, nb_, cb_, ci[k], oo[k], gg[k], sg[k], a[k], b[k],
-                                 ga[k], gb[k], best, bt, bn)
+                                 ga[k], gb[k], tol[k], -(ha[k] + K3[k] * lk),
+                                 K3[k] * lk - ha[k], best, bt, bn)
                 live = ~conc
                 ci, oo, K, tol = ci[live], oo[live], K[live], tol[live]
                 gg, sg, K3, ha = gg[live], sg[live], K3[live], ha[live]
@@ -806,11 +808,14 @@ class ProfileEvent:
                     "returning an unverified peak")
         return best, bt, bn
 
-    def _newton(self, ctx, q0b, nb_, cb_, ci, oo, gg, sg, a, b, ga, gb, best, bt, bn):
-        """The maximum of ±F on sub-intervals [a, b] where ±F is strictly concave and ±F′
-        goes from + to −: Newton on F′ with F″ exact, kept inside the bracket (bisection
-        otherwise), until the step is below 1e-13 of the interval or 30 iterations; the
-        value there updates ``best`` (in place)."""
+    def _newton(self, ctx, q0b, nb_, cb_, ci, oo, gg, sg, a, b, ga, gb, tol, mc, Mc, best,
+                bt, bn):
+        """The maximum of ±F on sub-intervals [a, b] where ±F is strictly concave (mc ≤
+        −(±F″) ≤ Mc, mc > 0) and ±F′ goes from + to −: Newton on F′ with F″ exact, kept
+        inside the bracket (bisection otherwise), until the value at the iterate x is within
+        1e-3 of the search tolerance of the maximum, rigorously: |x − t*| ≤ |F′(x)|/mc, so
+        F(t*) − F(x) ≤ ½ Mc (F′(x)/mc)² (or 30 iterations, or the step below 1e-13 of the
+        interval); the value there updates ``best`` (in place)."""
         X = self._X
         v = ctx["v"]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -834,9 +839,10 @@ class ProfileEvent:
             ok = np.isfinite(xn) & (xn > a[act]) & (xn < b[act])
             xn = np.where(ok, xn, 0.5 * (a[act] + b[act]))
             step = np.abs(xn - x[act])
-            x[act] = xn
+            # done: keep the evaluated x (its value is within the bound of the maximum)
             done = (step <= 1e-13 * (X[nb_[ci[act]] + 1] - X[nb_[ci[act]]]) / v[cb_[ci[act]]]) | \
-                (g == 0)
+                (g == 0) | (0.5 * Mc[act] * (g / mc[act]) ** 2 <= 1e-3 * tol[act])
+            x[act] = np.where(done, x[act], xn)
             act = act[~done]
         c = ci
         F, _ = self._eval(ctx, q0b[c], nb_[c], cb_[c], x)
