@@ -25,8 +25,9 @@ are one or two distinct steps (tabled, up to 32), so the march costs one complex
 multiply-add per (node, speed, mode), vectorised over speeds with a Python loop over the
 nodes, and the forcing of a block of nodes is one real matrix product; with more distinct
 steps (unequal spacing) the constants are computed per (interval, speed) block by block.
-Step lengths equal to within 8 ulp of the road length are merged and represented by their
-mean (the sum of the steps stays the sum of the true ones: no drift of the node times).
+Step lengths in one cell of a grid of 8 ulp of the road length are merged and represented
+by their mean (the sum of the steps stays the sum of the true ones: no drift of the node
+times).
 The matrix products are skinny: BLAS runs on one thread during the march (threadpoolctl).
 
 Extremes (rigorous pruning, then branch and bound)
@@ -181,20 +182,16 @@ class ProfileEvent:
         self._on = on
         self._dX = dX
         self._end_road = end_road
-        # distinct step lengths (merged within a few ulp of the road length; mean kept)
+        # distinct step lengths: steps in one cell of a grid of 8 ulp of the road length are
+        # merged (so a group spans at most that) and represented by their mean
         tol = _STEP_ULPS * np.spacing(max(abs(X_end), 1.0))
-        order = np.argsort(dX, kind="stable")
-        sd = dX[order]
-        new = np.r_[True, np.diff(sd) > tol]
-        grp = np.cumsum(new) - 1
-        step_of = np.empty(n, dtype=int)
-        step_of[order] = grp
-        nd = int(grp[-1]) + 1 if n else 0
-        sums = np.bincount(grp, weights=sd, minlength=nd)
-        cnt = np.bincount(grp, minlength=nd)
+        _, step_of = np.unique(np.round(dX / tol), return_inverse=True)
+        step_of = step_of.reshape(-1)
+        nd = int(step_of.max()) + 1 if n else 0
+        sums = np.bincount(step_of, weights=dX, minlength=nd)
+        cnt = np.bincount(step_of, minlength=nd)
         self._steps = sums / cnt
         self._step_of = step_of
-        self._groups = [np.flatnonzero(step_of == d) for d in range(nd)] if nd < 64 else None
 
     # ------------------------------------------------------------------ public pieces
     def end_time(self):
