@@ -19,7 +19,7 @@ from dafgen.profile import Profile
 from dafgen.road import Road, traverse
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_road import _solve_piecewise, profile_parts  # noqa: E402
+from test_road import AveragedLinear, _solve_piecewise, profile_parts  # noqa: E402
 
 
 def random_profile(rng, n, length, depth, end=0.0, uniform=True):
@@ -129,6 +129,30 @@ def test_peak_against_dense_independent_integration():
     top = float(res.max_force[0])
     bot = float(res.min_force[0])
     assert top >= np.max(ref) * (1 - 1e-9) and bot <= np.min(ref) * (1 - 1e-9) + 1e-9
+
+
+def test_footprint_peak_against_dense_independent_integration():
+    """Half-car (two contacts), 0.25 m footprint: the fast engine's max and min force over
+    the whole event against DOP853 integration of the moving average written from its
+    exact antiderivative (tests/test_road.AveragedLinear), sampled densely to 4 s after
+    the passage: never below the samples' extremes, and within their sampling error."""
+    rng = np.random.default_rng(14)
+    prof = random_profile(rng, 50, 0.7, 0.025)
+    hc = models.half_car()
+    v = 11.0
+    res = traverse(hc, prof, v, footprint=0.25)
+    assert res.engine == "profile"
+    t_end = float(res.passage_time)
+    t = np.linspace(0.0, t_end + 4.0, 24001)
+    ref = _solve_piecewise(hc, [AveragedLinear(prof.x, prof.z, 0.25)], v, t)
+    top, bot = np.asarray(res.max_force), np.asarray(res.min_force)
+    e = res._event()  # the extremes lie inside the integrated span (the min at ~2.6 s)
+    assert np.all(np.concatenate([e["max_t"], e["min_t"]]) < t[-1])
+    scale = np.max(np.abs(ref))
+    assert np.all(top >= np.max(ref, axis=0) - 1e-9 * scale)
+    assert np.all(bot <= np.min(ref, axis=0) + 1e-9 * scale)
+    assert np.all(top <= np.max(ref, axis=0) + 1e-4 * scale)
+    assert np.all(bot >= np.min(ref, axis=0) - 1e-4 * scale)
 
 
 def test_engine_choice_and_refusals():
