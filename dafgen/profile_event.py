@@ -597,12 +597,17 @@ class ProfileEvent:
         out["after_offset"][cases] = (G @ q_inf).real - Ki @ self._end_road
 
     def _segments(self, k0, k1):
-        """[(r0, r1, kind)]: the intervals k0…k1−1 split into runs of one kind."""
-        on = self._on[k0:k1] >= 0
-        cut = np.flatnonzero(on[1:] != on[:-1]) + 1
-        edges = np.r_[0, cut, k1 - k0]
-        return [(k0 + int(a), k0 + int(b), "passage" if on[a] else "free")
-                for a, b in zip(edges[:-1], edges[1:])]
+        """[(r0, r1, kind)]: the intervals k0…k1−1 split into runs of one kind (cached: the
+        same blocks recur in every speed chunk)."""
+        cache = self.__dict__.setdefault("_seg_cache", {})
+        key = (k0, k1)
+        if key not in cache:
+            on = self._on[k0:k1] >= 0
+            cut = np.flatnonzero(on[1:] != on[:-1]) + 1
+            edges = np.r_[0, cut, k1 - k0]
+            cache[key] = [(k0 + int(a), k0 + int(b), "passage" if on[a] else "free")
+                          for a, b in zip(edges[:-1], edges[1:])]
+        return cache[key]
 
     def _one_sided(self, Fn, tab, damped, v, nn, cc, oo=None):
         """F at the start (right limit) and the end (left limit) of interval nn for cases
