@@ -220,7 +220,8 @@ class WholeEvent:
                     piece = np.clip(np.searchsorted(bp, s_ref[k], side="right") - 1, 0,
                                     bp.size - 2)
                     lo, hi = bp[piece], bp[piece + 1]
-                s_on = np.clip(s, lo, hi)
+                # (snapped to the piece's ends where Φ is marched: finite slopes there)
+                s_on = _snap(s, lo, hi) if f["march"] else np.clip(s, lo, hi)
                 on_parts.append((i, k, s_on, lo, hi))
                 if curv is not None:
                     pq = getattr(mod, "_q", None)
@@ -255,16 +256,17 @@ class WholeEvent:
                 [phi["map"][rows[k], i] for i, k, _, _, _ in on_parts])]
         elif phi is not None and "seg" in phi and f["march"]:
             # samples uniform in t on whole segments (the sampling pass): march Φ along them
-            Phi_all = np.concatenate(
-                [_phi_march(mod, f["gamma"], c[k], s_on, phi["j"][k], f["phi1"])
-                 for i, k, s_on, _, _ in on_parts])
+            # (all contacts in one call: each part is a run of whole segments)
+            Phi_all = _phi_march(mod, f["gamma"], c[ks], s_all,
+                                 np.concatenate([phi["j"][k] for _, k, _, _, _ in on_parts]),
+                                 f["phi1"])
         elif phi is not None and "base" in phi and f["march"]:
             # refinement iterates: Φ carried from the kept Φ of a sample within one step
             parts = []
             for i, k, s_on, lo, hi in on_parts:
                 brow = phi["map"][phi["base"][k], i]
                 tb = phi["base_t"][k]
-                s0 = np.clip((v[k] * tb - (x0[k] + T.l[i])) / b[k], lo, hi)
+                s0 = _snap((v[k] * tb - (x0[k] + T.l[i])) / b[k], lo, hi)
                 parts.append(_phi_near(mod, f["gamma"][c[k]], phi["Phi"][brow], s0, s_on))
             Phi_all = np.concatenate(parts)
         else:
@@ -786,6 +788,23 @@ def _phi_shared(mod, gamma, case, s, share):
     return out
 
 
+_SNAP = 1e-12  # s within this fraction of a piece's width from its end is that end
+
+
+def _snap(s, lo, hi):
+    """s clipped to its piece [lo, hi], and taken as the end itself within _SNAP·(hi − lo)
+    of it: a sample at an event time of its own contact (its entry, exit or a breakpoint) is
+    exactly at the end in exact arithmetic; (v·t − x0 − l)/b leaves ~1e-14 of rounding
+    (the half-car's exits: up to 2.1e-14), which would keep the axles' equal samples from
+    being recognised as equal (see _phi_march). Only for shapes with finite slopes at the
+    piece ends (the marched ones): near an unbounded slope (the circular arc's √ ends) a
+    shift of 1e-14 in s matters for the one-sided slope and the refinement there."""
+    s = np.clip(s, lo, hi)
+    tol = _SNAP * (hi - lo)
+    s = np.where(s - lo <= tol, lo, s)
+    return np.where(hi - s <= tol, hi, s)
+
+
 def _re_matmul(q, Gs):
     """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, in small BLAS
     blocks (dafgen.harmonics.rows_matmul)."""
@@ -836,14 +855,36 @@ def _phi_march(mod, gamma, case, s, j, phi1):
     segment: the marched values at its middle and last sample are compared with
     ``phi_partial`` there and must agree to _MARCH_TOL of the segment's largest |Φ| (per
     mode); a segment that fails is evaluated by ``phi_partial`` at every sample. The middle
-    and last samples keep the ``phi_partial`` values."""
+    and last samples keep the ``phi_partial`` values.
+
+    Segments of the same case with the same first and last s and the same count (the axles
+    of a vehicle crossing one feature one after the other: the same γ and the same s grid)
+    are marched once and the values copied: Φ depends on (γ, s) only."""
     n = s.size
-    gamma_c = gamma[case]
     starts = np.flatnonzero(j == 0)
     ends = np.r_[starts[1:], n] - 1
     n1 = ends - starts
     if n < 8 or np.any(n1 < 4):  # (a sampling pass has at least 8 samples per segment)
-        return np.asarray(mod.phi_partial(gamma_c, s[:, None]), dtype=complex)
+        return np.asarray(mod.phi_partial(gamma[case], s[:, None]), dtype=complex)
+    if starts.size > 1:
+        cs, s0, s1 = case[starts], s[starts], s[ends]
+        o = np.lexsort((n1, s1, s0, cs))
+        new = np.r_[True, (cs[o][1:] != cs[o][:-1]) | (s0[o][1:] != s0[o][:-1])
+                    | (s1[o][1:] != s1[o][:-1]) | (n1[o][1:] != n1[o][:-1])]
+        if not new.all():
+            rep = np.empty(starts.size, dtype=int)
+            rep[o] = o[new][np.cumsum(new) - 1]  # the representative segment of each
+            keep = np.unique(rep)
+            cnt = n1[keep] + 1
+            sub = np.concatenate([np.arange(starts[g], ends[g] + 1) for g in keep])
+            out_sub = _phi_march(mod, gamma, case[sub], s[sub], j[sub], phi1)
+            sub_start = np.r_[0, np.cumsum(cnt)[:-1]]
+            pos_of = np.empty(starts.size, dtype=int)
+            pos_of[keep] = sub_start
+            src_start = pos_of[rep]  # (G,) where each segment's values start in out_sub
+            seg = np.repeat(np.arange(starts.size), n1 + 1)
+            return out_sub[src_start[seg] + j]
+    gamma_c = gamma[case]
     mids = starts + n1 // 2
     G = starts.size
     exact_at = np.concatenate([starts, mids, ends])

@@ -156,3 +156,27 @@ def test_march_only_where_the_shape_is_cheap_and_smooth():
     ref = hc.pothole("cosine", 0.02, 0.5, 10.0)._whole().extremes()
     got = w.extremes()
     assert np.allclose(got["window_max"], ref["window_max"], rtol=1e-12, atol=0)
+
+
+def test_equal_segments_are_marched_once_with_the_same_values():
+    """The axles of one case cross a feature on identical s grids: such segments share one
+    march (and its checks); the values must be those of the segments marched alone, and
+    segments of other cases or other grids must not be mixed up."""
+    mod = daf("triangle")
+    rng = np.random.default_rng(12)
+    gamma = np.stack([LAM * 0.05, LAM * 0.4])  # two cases
+    s, j = _segments(mod, 0.05, rng)
+    s2, j2 = _segments(mod, 0.4, rng)
+    phi1 = np.asarray(mod.phi(gamma))
+    # case 0 twice (two axles), case 1 once with its own grid, case 0's grid under case 1
+    S = np.concatenate([s, s, s2, s])
+    J = np.concatenate([j, j, j2, j])
+    C = np.concatenate([np.zeros(s.size, int), np.zeros(s.size, int), np.ones(s2.size, int),
+                        np.ones(s.size, int)])
+    got = _phi_march(mod, gamma, C, S, J, phi1)
+    alone = [_phi_march(mod, gamma, np.full(x.size, cc), x, jj, phi1)
+             for x, jj, cc in ((s, j, 0), (s2, j2, 1), (s, j, 1))]
+    want = np.concatenate([alone[0], alone[0], alone[1], alone[2]])
+    assert np.array_equal(got, want)
+    ref = np.asarray(mod.phi_partial(gamma[C], S[:, None]))
+    assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref))
