@@ -15,12 +15,16 @@ Run from the repository root:  python benchmarks/bench_daf.py [--points 1000000]
   worst err/(max(1, κ_γ, κ_s) ε) on the cached mpmath stress set of
   tests/data/phi_partial_refs.json (``python tests/partial_stress.py`` recomputes it);
   then µs per call on the engine's call shapes γ (N, 1, p) × s (N, K, 1), small to large.
+  ``--against REV`` also times the generated modules of git revision REV (read with
+  ``git show``, executed in this process) on the same calls: before/after ratios.
 """
 
 import argparse
 import math
+import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -128,6 +132,41 @@ def partial_section(g, t_exp):
 ENGINE_CALLS = [(1, 10, 4), (1, 1000, 4), (64, 8, 4), (64, 100, 4), (16, 1000, 6), (256, 8, 2)]
 
 
+def module_at(rev, name):
+    """The generated module ``name`` as committed at git revision ``rev`` (a baseline)."""
+    code = subprocess.run(["git", "show", f"{rev}:generated/{name}.py"], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    mod = types.ModuleType(f"{name}_at_{rev}")
+    exec(compile(code, f"<{rev}:generated/{name}.py>", "exec"), mod.__dict__)
+    return mod
+
+
+def against(rev, g):
+    """phi_partial of this checkout against revision ``rev``, same calls, same process."""
+    from partial_stress import SHAPES
+
+    rng = np.random.default_rng(11)
+    s = rng.uniform(0, 1, g.size)
+    calls = [("1e6 distinct", g, s),
+             ("bcast 1000x250x4", g[:4000].reshape(1000, 1, 4), rng.uniform(0, 1, (1000, 250, 1)))]
+    for n, k, p in ENGINE_CALLS:
+        calls.append((f"{n}x{k}x{p}", g[: n * p].reshape(n, 1, p), rng.uniform(0, 1, (n, k, 1))))
+    calls.append(("scalar", complex(g[7]), float(s[7])))
+    print(f"\nphi_partial: time at {rev} / time now (same calls, this process; > 1 = faster now)")
+    head = f"{'shape':13s}" + "".join(f" {c[0]:>16s}" for c in calls)
+    print(head)
+    print("-" * len(head))
+    for name in SHAPES:
+        new, old = daf(name), module_at(rev, name)
+        cells = []
+        for _label, gg, ss in calls:
+            rep = 2 if np.size(gg) * np.size(ss) > 1e5 else 20
+            t_new = best_time(lambda a, m=new, ss=ss: m.phi_partial(a, ss), gg, repeat=rep)
+            t_old = best_time(lambda a, m=old, ss=ss: m.phi_partial(a, ss), gg, repeat=rep)
+            cells.append(f"{t_old / t_new:.2f}")
+        print(f"{name:13s}" + "".join(f" {c:>16s}" for c in cells))
+
+
 def engine_calls(g, t_exp):
     """Per-call time of phi_partial on the engine's layout, gamma (N, 1, p) x s (N, K, 1)."""
     rng = np.random.default_rng(5)
@@ -154,6 +193,8 @@ def main():
     ap.add_argument("--stress", type=int, default=4000)
     ap.add_argument("--quick", action="store_true", help="fewer accuracy points")
     ap.add_argument("--partial", action="store_true", help="only the phi_partial section")
+    ap.add_argument("--against", metavar="REV", help="phi_partial before/after: also time the "
+                    "generated modules of git revision REV on the same calls")
     args = ap.parse_args()
     n_stress = 600 if args.quick else args.stress
 
@@ -167,6 +208,8 @@ def main():
           "ns/point\n")
     if args.partial:
         partial_section(g, t_exp)
+        if args.against:
+            against(args.against, g)
         return
     header = (f"{'shape':13s} {'derive s':>8s} {'ours err':>9s} {'naive err':>14s} "
               f"{'ns/pt':>7s} {'x np.exp':>8s} {'x naive':>8s}")
@@ -220,6 +263,8 @@ def main():
     print("\n(circular_arc, gaussian: no elementary closed form, so no naive lambdify; their "
           "accuracy is measured against the exact Bessel and erf forms)")
     partial_section(g, t_exp)
+    if args.against:
+        against(args.against, g)
 
 
 if __name__ == "__main__":

@@ -25,15 +25,15 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "edc157962419fc6bf3a83a4fc77d984c",
-    "cosine.py": "4bbdb4ffafb47047cea0161b66b8672f",
-    "gaussian.py": "a3aa0b7c008f67188e3d7706027d3025",
-    "half_sine.py": "abc784cd419b89036840433cd7621a7f",
-    "poly2.py": "53c9a1e39f519df3deac05012b420d94",
-    "poly4.py": "6fd1f6150130c2dfb20daef200deea2a",
-    "sin4.py": "fc89d442af6a0ed8937f1b50f4e7c913",
-    "trapezoid.py": "4175dfd3fdfebf92b1cca642d4383727",
-    "triangle.py": "7eff595d5751aa190b2e2aa1daaebe83",
+    "circular_arc.py": "160a19bd3128bb73accc264fd825f703",
+    "cosine.py": "cd0a3e6573a15ccf71e1b5504fae1c47",
+    "gaussian.py": "279cc14d917ccdfb38620c4b0768c6c5",
+    "half_sine.py": "cd859e405e5566bed3bd023f4a05bc47",
+    "poly2.py": "375dd762a5439406ed5a881a1114229c",
+    "poly4.py": "cc0f310638b9defebb1ee65b89073244",
+    "sin4.py": "54005d42559bfdc87356c87f99d29eff",
+    "trapezoid.py": "3f960fbf738f1941821f0cd54b4a7115",
+    "triangle.py": "ba8cdd89ec09b1284041a190928b7994",
 }
 
 __all__ = list(SHAPES)

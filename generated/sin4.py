@@ -30,6 +30,9 @@ first non-zero point _NZ0; 0 for s <= _NZ0); Re(gamma) = +inf with an infinite I
 gives NaN (no limit).
 """
 
+import cmath
+from bisect import bisect_right
+
 import numpy as np
 
 NAME = "sin4"
@@ -865,6 +868,137 @@ def _partial_block(g, xs, pre, out):
     out[xs == 0.0] = 0.0
 
 
+# The small-call path of phi_partial: the same routes and data as the array path, in plain
+# complex arithmetic, one pair at a time (the panel-start values shared per distinct gamma).
+_PP_AL = _PP_A.tolist()
+_PP_WL = _PP_W.tolist()
+_PP_IWL = _PP_IW.tolist()
+_PP_CL = tuple(c.tolist() for c in _PP_C)
+_INV_FACT_L = _INV_FACT.tolist()
+_PP_TAIL_CL = _PP_TAIL_C.tolist()
+_PP_TAIL_QL = _PP_TAIL_Q.tolist()
+_PP_TAIL_FL = _PP_TAIL_FACT.tolist()
+_SMALL = 64   # pairs per call up to which the small-call path is used
+
+
+def _phi_k_1(z, count):
+    # [phi_1(z), ..., phi_count(z)] for one complex z: _phi_k's recurrences.
+    az = abs(z)
+    inv = _INV_FACT_L
+    jt = _TAYLOR_J[count]
+    if az < count:
+        b = 0
+        while 2.0 ** b < az:
+            b += 1
+        jt = _TAYLOR_JB[count][b]
+    t = complex(inv[count + jt - 1])
+    for j in range(jt - 2, -1, -1):
+        t = t * z + inv[count + j]
+    out = [t] * count
+    for k in range(count - 1, 0, -1):
+        t = z * t + inv[k]
+        out[k - 1] = t
+    if az >= 1.0:
+        up = cmath.exp(z)
+        for k in range(1, count + 1):
+            up = (up - inv[k - 1]) / z
+            if az < k:
+                break
+            out[k - 1] = up
+    return out
+
+
+def _phi_sum_1(c, z, tau):
+    # sum_k c[k] * tau**k * phi_(k+1)(z) for one complex z: _phi_sum's three groups.
+    n = len(c)
+    inv = _INV_FACT_L
+    a2 = z.real * z.real + z.imag * z.imag
+    if a2 < 1.0:
+        jt = _TAYLOR_J1[n]
+        f = complex(inv[n + jt - 1])
+        for j in range(jt - 2, -1, -1):
+            f = f * z + inv[n + j]
+        acc = c[n - 1] * f
+        for k in range(n - 1, 0, -1):
+            f = z * f + inv[k]
+            acc = acc * tau + c[k - 1] * f
+        return acc
+    if a2 >= n * n:
+        u = 1.0 / z
+        f = (cmath.exp(z) - 1.0) * u
+        acc = c[0] * f
+        p = tau
+        for k in range(2, n + 1):
+            f = (f - inv[k - 1]) * u
+            acc += (c[k - 1] * p) * f
+            p = p * tau
+        return acc
+    ph = _phi_k_1(z, n)
+    acc = c[n - 1] * ph[n - 1]
+    for k in range(n - 2, -1, -1):
+        acc = acc * tau + c[k] * ph[k]
+    return acc
+
+
+def _series_sum_1(c, ph, tau):
+    acc = c[-1] * ph[-1]
+    for k in range(len(c) - 2, -1, -1):
+        acc = acc * tau + c[k] * ph[k]
+    return acc
+
+
+def _tail_1(g, d):
+    tau = d / _PP_TAIL_WIDTH
+    z = -g * d
+    rest = _phi_sum_1(_PP_TAIL_CL, z, tau)
+    return cmath.exp(z) * _phi_scalar(g) + z * rest
+
+
+def _shifted_tail_1(g, d, t):
+    # _shifted_tail for one pair
+    b = list(_PP_TAIL_QL)
+    fact = _PP_TAIL_FL
+    n = len(b)
+    delta = d * (1.0 / _PP_TAIL_WIDTH)
+    for i in range(n):
+        for j in range(n - 2, i - 1, -1):
+            b[j] = b[j] + delta * b[j + 1]
+    x = -g * t
+    if x.real > 600.0:
+        y = 1.0 / (-g * _PP_TAIL_WIDTH)
+        acc = complex(b[n - 1] * fact[n - 1])
+        for i in range(n - 2, -1, -1):
+            acc = acc * y + b[i] * fact[i]
+        return -acc
+    mu = t * (1.0 / _PP_TAIL_WIDTH)
+    ph = _phi_k_1(x, n)
+    acc = b[n - 1] * fact[n - 1] * ph[n - 1]
+    for i in range(n - 2, -1, -1):
+        acc = acc * mu + b[i] * fact[i] * ph[i]
+    return -x * cmath.exp(-x) * acc
+
+
+def _partial_1(g, x, prefix):
+    # Phi(gamma, s) for one pair; prefix[g] caches Phi(gamma, a_p) at the panel starts.
+    if x == 0.0:
+        return 0j
+    d = 1.0 - x
+    if d <= _PP_TAIL_WIDTH and abs(g.real) * d <= 0.5:
+        return _tail_1(g, d)
+    p = min(bisect_right(_PP_AL, x) - 1, len(_PP_AL) - 1)
+    pre = prefix.get(g)
+    if pre is None:
+        pre = prefix[g] = [0j]
+    for q in range(len(pre) - 1, p):
+        z = g * _PP_WL[q]
+        pre.append(cmath.exp(z) * pre[q] + z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q]))
+    t = x - _PP_AL[p]
+    if p == len(_PP_AL) - 1 and abs(g.real) * d > 0.5:
+        return cmath.exp(g * t) * pre[p] + _shifted_tail_1(g, d, t)
+    z = g * t
+    return cmath.exp(z) * pre[p] + z * _phi_sum_1(_PP_CL[p], z, t * _PP_IWL[p])
+
+
 def phi_partial(gamma, s):
     """Partial DAF Phi(gamma, s) = gamma * int_0^s exp(gamma*(s - xi)) r(xi) dxi.
 
@@ -893,6 +1027,17 @@ def phi_partial(gamma, s):
     gf = g.reshape(-1)
     xs = np.broadcast_to(x, shape).reshape(-1)
     gb = np.broadcast_to(g, shape).reshape(-1)
+    if xs.size <= _SMALL and not odd_g.any() and np.all(np.abs(gf) < 1e300) \
+            and np.all(gf.real <= 700.0):
+        # A few pairs (the engine's small calls): plain complex arithmetic per pair.
+        prefix = {}
+        vals = [_partial_1(gv, xv, prefix) for gv, xv in zip(gb.tolist(), xs.tolist())]
+        out = np.array(vals, dtype=np.complex128)
+        one = np.flatnonzero(xs == 1.0)
+        if one.size:   # Phi(gamma, 1) = phi(gamma) exactly: phi itself, on these gammas
+            out[one] = phi(gb[one])
+        out = out.reshape(shape)
+        return out[()] if out.ndim == 0 else out
     out = np.empty(xs.size, dtype=np.complex128)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if 0 < 4 * gf.size <= xs.size:

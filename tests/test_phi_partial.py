@@ -241,7 +241,35 @@ def test_accuracy_bar_every_route(name):
     got = mod.phi_partial(gg, ss)[:n]
     err = _bar_errors(got, rows)
     assert np.max(err) <= BAR, f"{name}: panel-by-panel route err {np.max(err):.3g}"
-    # One pair per call (plain scalars).
-    one = np.array([mod.phi_partial(complex(z), float(x)) for z, x in zip(g[:40], s[:40])])
-    err = _bar_errors(one, rows[:40])
+    # One pair per call (plain scalars) and calls of a few pairs: the small-call path
+    # (plain complex arithmetic, panel-start values shared per distinct gamma).
+    one = np.array([mod.phi_partial(complex(z), float(x)) for z, x in zip(g, s)])
+    err = _bar_errors(one, rows)
     assert np.max(err) <= BAR, f"{name}: scalar call err {np.max(err):.3g}"
+    k = mod._SMALL
+    few = np.concatenate([mod.phi_partial(g[i:i + k], s[i:i + k]) for i in range(0, n, k)])
+    err = _bar_errors(few, rows)
+    assert np.max(err) <= BAR, f"{name}: small-call err {np.max(err):.3g}"
+
+
+@pytest.mark.parametrize("name", SHAPES)
+def test_small_calls_take_the_small_path(name):
+    """Engine-sized calls (γ (1, K, p) × s) go through the small-call path and agree with the
+    array path on the same pairs; NaN γ in a small call still gives NaN."""
+    mod = daf(name)
+    rng = np.random.default_rng(9)
+    k = min(10, mod._SMALL // 4)          # 4 gammas x k values of s: one small call
+    g = (-rng.uniform(0, 30, (1, 1, 4)) + 1j * rng.uniform(-200, 200, (1, 1, 4)))
+    s = np.concatenate([[0.0, 1.0], rng.uniform(0, 1, k - 2)]).reshape(1, k, 1)
+    calls = []
+    real = mod._partial_1
+    mod._partial_1 = lambda *a: calls.append(1) or real(*a)
+    try:
+        small = mod.phi_partial(g, s)
+    finally:
+        mod._partial_1 = real
+    assert len(calls) == 4 * k and small.shape == (1, k, 4)
+    big = mod.phi_partial(np.broadcast_to(g, (32, k, 4)), np.broadcast_to(s, (32, k, 4)))[0]
+    assert np.all(np.abs(small[0] - big) <= 1e-13 * np.maximum(np.abs(big), 1e-300))
+    assert np.all(small[0, 0] == 0) and np.array_equal(small[0, 1], mod.phi(g[0, 0]))
+    assert np.isnan(mod.phi_partial(np.array([np.nan, 1j]), 0.5)[0])

@@ -48,6 +48,8 @@ S_END = mpmath.mpf(10) ** -9   # algebraic ends: end series on [0, S_END] and [1
 Z_FRAC = 1.5                   # fractional-order phi: downward recurrence needs |z| < 1.5
 TAIL_RE = 0.5                  # tail form where |Re gamma| d <= TAIL_RE
 EPS = 2.220446049250313e-16
+SMALL_PAIRS = 64               # small-call path up to this many pairs (<= 16 panels)
+SMALL_PAIRS_MANY = 8           # ... and with more panels
 
 
 @dataclass
@@ -314,6 +316,10 @@ def context(data):
         "ends": {e["name"]: e for e in ends},
         "gamma_max": number(data.gamma_max) if data.gamma_max else None,
         "tail_re": number(TAIL_RE),
+        # Calls of up to this many pairs take the small-call path (plain complex arithmetic
+        # per pair; measured faster than the array path up to about 64 pairs with 8 panels,
+        # only for a few pairs with the arc's 120 panels).
+        "small": str(SMALL_PAIRS if len(data.panels) <= 16 else SMALL_PAIRS_MANY),
     }
 
 
@@ -423,14 +429,17 @@ def self_check(module, data, pairs=None, pieces=None):
     g = np.array([p[0] for p in pairs], dtype=complex)
     s = np.array([p[1] for p in pairs])
     got = module.phi_partial(g, s)
+    # the small-call path (one pair per call) as well as the array path
+    one = [module.phi_partial(complex(z), float(x)) for z, x in zip(g, s)]
     if np.any(module.phi_partial(g, 1.0) != module.phi(g)):
         return math.inf
     worst = 0.0
-    for z, x, v in zip(g, s, got):
+    for z, x, v, w in zip(g, s, got, one):
         r, kappa = ref(z, x)
-        if r == 0:
-            err = 0.0 if v == 0 else math.inf
-        else:
-            err = abs(v - r) / abs(r) / (kappa * EPS)
-        worst = max(worst, err if err == err else math.inf)
+        for val in (v, w):
+            if r == 0:
+                err = 0.0 if val == 0 else math.inf
+            else:
+                err = abs(val - r) / abs(r) / (kappa * EPS)
+            worst = max(worst, err if err == err else math.inf)
     return worst
