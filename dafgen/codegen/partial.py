@@ -23,7 +23,12 @@ its data are computed here at 50 digits from the shape's own pieces:
 * **Algebraic ends** r̃ ≈ ξ^{α₀}, (1 − ξ)^{α₁} (the circular arc): panels shrink
   geometrically toward the end down to S_END, and the last stretch uses the end series
   Σ_k h_k ξ^{k+α} with fractional φ_{k+α+1} (downward recurrence only, so |γ|·S_END ≤ 1.5:
-  larger |γ| is refused with a ValueError, never answered unverified).
+  larger |γ| is refused with a ValueError, never answered unverified). An end that is
+  analytic (integer exponent) uses the plain Taylor tail even when the other end is
+  algebraic (√ξ·(1 − ξ)).
+* **Small calls** (up to SMALL_PAIRS pairs) take a plain-complex path in the generated
+  module: the same routes and data one pair at a time, panel-start values once per
+  distinct γ; the gate (:func:`self_check`) measures it as well as the array path.
 """
 
 import math
