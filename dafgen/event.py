@@ -626,7 +626,8 @@ class WholeEvent:
         m = F2.shape[1]
         F2 = F2.reshape(nS, 2, m)
         Ca = curv["C"][0::2]
-        K = (np.abs(Qdd[0::2] + Ca) + np.abs(Ca)) @ np.abs(T.G).T + np.abs(curv["D2"][0::2])
+        K = np.einsum("sk,ok->so", np.abs(Qdd[0::2] + Ca) + np.abs(Ca), np.abs(T.G)) \
+            + np.abs(curv["D2"][0::2])
         K *= 1.0 + 1e-9  # rounding of the bound itself
         bump = K * (sL * sL / 8.0)[:, None]
         case_start = np.flatnonzero(np.r_[True, sc[1:] != sc[:-1]])

@@ -29,21 +29,19 @@ import numpy as np
 
 __all__ = ["signed_extremes", "rows_matmul"]
 
-_MM_ROWS = 256
-
 
 def rows_matmul(A, B):
-    """A @ B for a tall A (n, k) and a small B (k, m) or (k,), in blocks of _MM_ROWS rows.
+    """A @ B for a tall A (n, k) and a small B (k, m) or (k,), row by row in a fixed order.
 
-    The same products as one matmul, but every BLAS call stays small: one large call of
-    this shape makes OpenBLAS start threads, which on a busy machine cost many times the
-    work (measured 72 ms against 3.5 ms for (160000, 8) @ (8, 2) with two loaded cores)."""
+    np.einsum's own loops, not BLAS: every row's result depends on that row only (a BLAS
+    kernel's rounding depends on where the row falls in its tiles, so the last bits of a
+    case would depend on the batch it is computed in), no threads are started (one large
+    OpenBLAS call of this shape cost 72 ms against 3.5 ms for (160000, 8) @ (8, 2) with two
+    loaded cores), and it is as fast as blocked BLAS calls for these skinny shapes."""
     A = np.asarray(A)
-    n = A.shape[0]
-    out = np.empty((n,) + B.shape[1:], dtype=np.result_type(A, B))
-    for s in range(0, n, _MM_ROWS):
-        np.matmul(A[s:s + _MM_ROWS], B, out=out[s:s + _MM_ROWS])
-    return out
+    B = np.asarray(B)
+    return np.einsum("nk,k...->n...", A, B)
+
 
 _PER_PERIOD = 16
 _BLOCK = 64

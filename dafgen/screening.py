@@ -627,12 +627,13 @@ def _fmt_err(e):
 
 
 _MIN_CASES = 9
-"""A (vehicle, shape) group with fewer cases is padded to this many (repeating its first
-row) so that the generated phi always takes its array path: its scalar fast path (up to 8
-values) rounds differently in the last bits. (The whole-event runtime's results still
-depend on the batch by a few ulp at most: measured ≤ 8.8e-16 relative against separate
-``vehicle.pothole`` calls; the Dask and in-process paths use the same chunks and agree
-exactly.)"""
+"""A runtime call with fewer (width, speed) pairs is padded to this many with the distinct
+pairs of :data:`_PAD` (their results are dropped), so that the generated functions always
+take their array paths: their small-call paths (up to 8 values) round differently in the last
+bits (see :data:`CROSS_CHUNK`)."""
+
+_PAD = np.column_stack([np.linspace(0.11, 0.99, 9), np.full(9, 13.7)])
+"""Padding pairs (width [m], speed [m/s]): distinct, so that no two share a γ."""
 
 
 CONNECT_TIMEOUT = 30.0
@@ -696,21 +697,23 @@ def _event_quantities(fv, shape, depth, width, speed, package):
         todo = np.array([i for i, e in enumerate(known) if e is None], dtype=int)
         for i, e in enumerate(known):
             if e is not None:
-                hi[i], lo[i] = e
+                hi[i], lo[i] = e[0], e[1]
     else:
         todo = np.arange(u)
     if todo.size:
         q = uniq[todo]
         if todo.size < _MIN_CASES:
-            q = np.concatenate([q, np.repeat(q[:1], _MIN_CASES - todo.size, axis=0)])
+            q = np.concatenate([q, _PAD[:_MIN_CASES - todo.size]])
         r = fv.vehicle.pothole(daf(shape, package), 1.0, q[:, 0], q[:, 1])
         hi[todo] = np.asarray(r.max_force).reshape(-1, m)[:todo.size]
         lo[todo] = np.asarray(r.min_force).reshape(-1, m)[:todo.size]
         if cache is not None:
-            if len(cache) + todo.size > CACHE_PAIRS:
-                cache.clear()
-            for i in todo.tolist():
-                cache[tuple(uniq[i].tolist())] = (hi[i].copy(), lo[i].copy())
+            if sum(len(c) for c in _UNIT_CACHE.values()) + todo.size > CACHE_PAIRS:
+                for c in _UNIT_CACHE.values():
+                    c.clear()
+            both = np.stack([hi[todo], lo[todo]], axis=1)  # (n, 2, m)
+            for j, i in enumerate(todo.tolist()):
+                cache[tuple(uniq[i].tolist())] = both[j]
     d = np.asarray(depth, float).reshape(k, 1, 1)
     hi = d * hi[inv].reshape(k, S, m)
     lo = d * lo[inv].reshape(k, S, m)
@@ -721,11 +724,16 @@ def _event_quantities(fv, shape, depth, width, speed, package):
 
 
 CROSS_CHUNK = False
-"""Keep unit-depth extremes between chunks (see :func:`_event_quantities`)."""
+"""Keep unit-depth extremes between chunks (see :func:`_event_quantities`). Off: a case's
+result is independent of its batch in the engine, but the generated phi/phi_partial take
+different (equally accurate) routes for small calls (≤ 8 / ≤ 64 values) and for tables
+sized by the call, which differ in the last bit; pairs cached from a small call then
+differ by 1 ulp from the Dask path's (found by tests/test_screen_dask.py on 5 of 36 000
+values). Per-chunk deduplication keeps both paths bit-identical."""
 
-CACHE_PAIRS = 1_000_000
-"""At most this many (width, speed) pairs per (vehicle, shape) kept (then the cache restarts):
-about 16·m bytes each."""
+CACHE_PAIRS = 400_000
+"""At most this many (width, speed) pairs kept in all (then the cache restarts): about
+250 + 16·m bytes each, so ≤ about 130 MB."""
 
 _UNIT_CACHE: dict = {}
 
