@@ -364,28 +364,7 @@ class PotholeResponse:
         if "event" not in self._cache:
             w = self._whole()
             _check_event_samples(w)
-            ext = w.extremes()  # (undamped modes: stretches between contacts are finite)
-            c, off = w.after_terms()
-            N, m, p = c.shape
-            # the window's extremes are floors: after T_p only a better value must be exact
-            # (elsewhere the window's value is taken below)
-            fmax, tmax, fmin, tmin = _signed_extremes_any(
-                c.reshape(-1, p), w.terms.lam, off.reshape(-1),
-                floor_hi=ext["window_max"].reshape(-1), floor_lo=ext["window_min"].reshape(-1))
-            t_end = w.end_time()[:, None]
-            after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
-                         min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
-            r = {}
-            for name, better in (("max", np.greater), ("min", np.less)):
-                win, win_t = ext["window_" + name], ext["window_" + name + "_t"]
-                use_after = better(after[name], win)
-                r[name] = np.where(use_after, after[name], win)
-                r[name + "_t"] = np.where(use_after, after[name + "_t"], win_t)
-                r[name + "_on"] = np.where(use_after, -1, ext["window_" + name + "_on"])
-                r[name + "_after"] = use_after
-                r["passage_" + name] = ext["passage_" + name]
-                r["passage_" + name + "_t"] = ext["passage_" + name + "_t"]
-            self._cache["event"] = r
+            self._cache["event"] = combine_event(w)
         return self._cache["event"]
 
     def _shaped(self, x):
@@ -515,6 +494,44 @@ class PotholeResponse:
 _UNDAMPED_TAIL = 1e-13
 """With undamped and damped modes together, the damped part is followed until its envelope
 is below this fraction of |offset| + Σ|c| (then only the undamped sum bound remains)."""
+
+
+def combine_event(w):
+    """The whole-event extremes of an engine ``w`` (WholeEvent or ProfileEvent): the window
+    [0, T_end] from ``w.extremes()``, then the after-T_end harmonics, a dict of (N, m) arrays
+    (max/min [N] with _t [s from t = 0], _on, _after; passage_max/min with _t).
+
+    After T_end, |F − offset| ≤ Σ|c| (Re λ ≤ 0, τ ≥ 0): rows where offset ± Σ|c| cannot beat
+    the window's extreme keep it without a search; the others are searched with the window's
+    extremes as floors (only a better value must be exact)."""
+    ext = w.extremes()  # (undamped modes: stretches between contacts are finite)
+    c, off = w.after_terms()
+    N, m, p = c.shape
+    env = np.sum(np.abs(c), axis=-1)
+    need = ((off + env) > ext["window_max"]) | ((off - env) < ext["window_min"])
+    fmax, fmin = np.full(N * m, -np.inf), np.full(N * m, np.inf)
+    tmax, tmin = np.zeros(N * m), np.zeros(N * m)
+    rows = np.flatnonzero(need.ravel())
+    if rows.size:
+        found = _signed_extremes_any(
+            c.reshape(-1, p)[rows], w.terms.lam, off.reshape(-1)[rows],
+            floor_hi=ext["window_max"].reshape(-1)[rows],
+            floor_lo=ext["window_min"].reshape(-1)[rows])
+        fmax[rows], tmax[rows], fmin[rows], tmin[rows] = found
+    t_end = w.end_time()[:, None]
+    after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
+                 min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
+    r = {}
+    for name, better in (("max", np.greater), ("min", np.less)):
+        win, win_t = ext["window_" + name], ext["window_" + name + "_t"]
+        use_after = better(after[name], win)
+        r[name] = np.where(use_after, after[name], win)
+        r[name + "_t"] = np.where(use_after, after[name + "_t"], win_t)
+        r[name + "_on"] = np.where(use_after, -1, ext["window_" + name + "_on"])
+        r[name + "_after"] = use_after
+        r["passage_" + name] = ext["passage_" + name]
+        r["passage_" + name + "_t"] = ext["passage_" + name + "_t"]
+    return r
 
 
 def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):

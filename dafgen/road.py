@@ -358,42 +358,12 @@ class RoadResponse(PotholeResponse):
         if not isinstance(w, ProfileEvent):
             return super()._event()
         if "event" not in self._cache:
-            # the same combination as PotholeResponse._event (window extremes, then the
-            # after-T_end harmonics); the general engine's sample-count guard does not apply
-            # (the march's memory is bounded by chunking over speeds)
-            from dafgen.response import _signed_extremes_any
+            # the same combination as PotholeResponse._event; the general engine's
+            # sample-count guard does not apply (the march's memory is bounded by chunking
+            # over speeds)
+            from dafgen.response import combine_event
 
-            ext = w.extremes()
-            c, off = w.after_terms()
-            N, m, p = c.shape
-            # after T_end, |F − offset| ≤ Σ|c| (τ ≥ 0): where offset ± Σ|c| cannot beat the
-            # window's extreme, the after-passage search is not needed for the event
-            # extremes (they are the window's); it runs only on the other rows
-            env = np.sum(np.abs(c), axis=-1)
-            need = ((off + env) > ext["window_max"]) | ((off - env) < ext["window_min"])
-            fmax = np.full(N * m, -np.inf)
-            fmin = np.full(N * m, np.inf)
-            tmax = np.zeros(N * m)
-            tmin = np.zeros(N * m)
-            rows = np.flatnonzero(need.ravel())
-            if rows.size:
-                r_ = _signed_extremes_any(c.reshape(-1, p)[rows], w.terms.lam,
-                                          off.reshape(-1)[rows])
-                fmax[rows], tmax[rows], fmin[rows], tmin[rows] = r_
-            t_end = w.end_time()[:, None]
-            after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
-                         min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
-            r = {}
-            for name, better in (("max", np.greater), ("min", np.less)):
-                win, win_t = ext["window_" + name], ext["window_" + name + "_t"]
-                use_after = better(after[name], win)
-                r[name] = np.where(use_after, after[name], win)
-                r[name + "_t"] = np.where(use_after, after[name + "_t"], win_t)
-                r[name + "_on"] = np.where(use_after, -1, ext["window_" + name + "_on"])
-                r[name + "_after"] = use_after
-                r["passage_" + name] = ext["passage_" + name]
-                r["passage_" + name + "_t"] = ext["passage_" + name + "_t"]
-            self._cache["event"] = r
+            self._cache["event"] = combine_event(w)
         return self._cache["event"]
 
     @property
