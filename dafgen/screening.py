@@ -1243,20 +1243,30 @@ def _json_value(v):
     return str(v)
 
 
+def _json_column(series):
+    """A column as a list of JSON-ready Python values (the rule of :func:`_json_value`),
+    vectorised for numeric and boolean columns."""
+    x = series.to_numpy()
+    if x.dtype.kind == "f":
+        return np.where(np.isfinite(x), x, None).tolist()
+    if x.dtype.kind in "iub":
+        return x.tolist()
+    return [_json_value(v) for v in x]
+
+
 def _write_features(f, summ, cs, first):
     import json
 
     cols = list(summ.columns)
     lon = summ[cs.lon].to_numpy(dtype=float)
     lat = summ[cs.lat].to_numpy(dtype=float)
-    for i, rec in enumerate(summ.itertuples(index=False, name=None)):
-        geom = None
-        if (math.isfinite(lon[i]) and math.isfinite(lat[i]) and -180 <= lon[i] <= 180
-                and -90 <= lat[i] <= 90):
-            geom = {"type": "Point", "coordinates": [float(lon[i]), float(lat[i])]}
-        props = {c: _json_value(v) for c, v in zip(cols, rec)}
-        feat = {"type": "Feature", "geometry": geom, "properties": props}
-        f.write(("" if first else ",\n") + json.dumps(feat, ensure_ascii=False,
-                                                      allow_nan=False))
+    values = [_json_column(summ[c]) for c in cols]
+    ok = (np.isfinite(lon) & np.isfinite(lat) & (np.abs(lon) <= 180) & (np.abs(lat) <= 90))
+    lon_l, lat_l, ok_l = lon.tolist(), lat.tolist(), ok.tolist()
+    dumps = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+    for i, rec in enumerate(zip(*values)):
+        geom = {"type": "Point", "coordinates": [lon_l[i], lat_l[i]]} if ok_l[i] else None
+        feat = {"type": "Feature", "geometry": geom, "properties": dict(zip(cols, rec))}
+        f.write(("" if first else ",\n") + dumps(feat))
         first = False
     return first
