@@ -205,26 +205,29 @@ def test_add_a_shape_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_fallback_that_cannot_meet_the_bar_stops_naming_the_shape(tmp_path):
-    """A narrow truncated Gaussian (σ = b/10) has no elementary Φ; its end expansion only
-    converges from |γ| = 150, and no fixed Gauss–Legendre rule (≤ 128 nodes) meets the bar
-    below that: generation must stop with an error that names the file, not emit code."""
+    """A narrow Gaussian times a non-constant factor (σ = b/10, times 1 + ξ) is not one
+    Gaussian piece, so the special-function route does not take it; its end expansion only
+    converges far out, and no fixed Gauss–Legendre rule (≤ 128 nodes) meets the bar below
+    that: generation must stop with an error that names the file, not emit code."""
     shapes = tmp_path / "shapes"
     shapes.mkdir()
     (shapes / "gauss.py").write_text(
-        '"""Narrow truncated Gaussian dip."""\n\nfrom sympy import exp\n\nfrom dafgen import xi'
-        "\n\nr = exp(-(xi - 1/2)**2/(2*(1/10)**2)) - exp(-(1/4)/(2*(1/10)**2))\n")
+        '"""Narrow truncated Gaussian dip, skewed."""\n\nfrom sympy import exp\n\n'
+        "from dafgen import xi\n\n"
+        "r = (exp(-(xi - 1/2)**2/(2*(1/10)**2)) - exp(-(1/4)/(2*(1/10)**2)))*(1 + xi)\n")
     log = []
     assert generate(shapes, tmp_path / "pkg", log=log.append) == 2
     errors = [m for m in log if m.startswith("error:")]
     assert len(errors) == 1 and "gauss.py" in errors[0] and "fallback" in errors[0]
-    assert "fallback route (end expansion)" in errors[0] and "does not reach the bar" in errors[0]
+    assert "fallback route (end expansion)" in errors[0]
     assert not (tmp_path / "pkg").exists()
 
 
 @pytest.mark.slow
-def test_user_gaussian_goes_through_the_end_expansion_and_meets_the_bar(tmp_path):
+def test_user_gaussian_goes_through_the_special_route_and_meets_the_bar(tmp_path):
     """A user's σ = 0.15 Gaussian (not the library's σ = 0.2), generated into a temporary
-    package and checked against the exact erf form, which dafgen never uses."""
+    package through the scaled-erfc route and checked against the exact erf form of
+    tests/reference.py (mpmath; shares no code with the generator)."""
     from reference import GaussianReference
 
     shapes = tmp_path / "shapes"
@@ -235,7 +238,7 @@ def test_user_gaussian_goes_through_the_end_expansion_and_meets_the_bar(tmp_path
         "r = exp(-(xi - 1/2)**2/(2*(3/20)**2)) - exp(-(1/4)/(2*(3/20)**2))\n")
     log = []
     assert generate(shapes, tmp_path / "gauss_pkg", log=log.append) == 0
-    assert any("end expansion" in m for m in log)
+    assert any("scaled erfc" in m for m in log)
     sys.path.insert(0, str(tmp_path))
     try:
         mod = importlib.import_module("gauss_pkg.gauss15")

@@ -99,18 +99,29 @@ def test_circular_arc_fallback_meets_the_bar():
     assert worst <= BAR, f"circular_arc: {worst:.3g} at {where}"
 
 
-def test_gaussian_fallback_meets_the_bar():
-    """The end-expansion route against the exact erf form (``GaussianReference``)."""
+def test_gaussian_special_route_meets_the_bar():
+    """The scaled-erfc route (dafgen/codegen/special.py) against the exact erf form
+    (``GaussianReference``, mpmath, which shares no code with the generator): the stress
+    set, both sides of the series circle, and the γ where t₀ = γ/(2√a) − √a/2 or
+    t₁ = t₀ + √a crosses a seam of the evaluator (Re t = 0, Re t = 6, |Im t| = 7)."""
     mod = daf("gaussian")
-    assert mod.CLOSED_FORM is None and "end expansion" in mod.METHOD
+    assert mod.CLOSED_FORM is None and "special function" in mod.METHOD
     z = stress_points((), _radii(mod), seed=17, n=800)
     rng = np.random.default_rng(8)
-    far = [b for b in mod.BRANCHES if b.get("route") == "end expansion"][0]
-    edges = [lo for lo, _, _ in far["legendre_bands"]] + [10.0, far["expansion_from"]]
-    for a in edges:                     # both sides of every band edge, all angles
-        th = rng.uniform(np.pi / 2, 1.5 * np.pi, 30)
-        z = np.concatenate([z, a * (1 + 1e-9) * np.exp(1j * th), a * (1 - 1e-9) * np.exp(
-            1j * th), a * 1j + rng.uniform(0, 3, 10)])
+    ra = math.sqrt(12.5)
+    seams = []
+    for s in (-ra / 2, ra / 2):          # t = γ/(2√a) + s
+        for t in [1j * v for v in rng.uniform(-40, 40, 20)] + list(6 + 1j * rng.uniform(
+                -7, 7, 20)) + list(rng.uniform(0, 6, 20) + 7j) + list(-6 + 1j * rng.uniform(
+                -7, 7, 20)):
+            for f in (1 - 1e-9, 1 + 1e-9):
+                seams.append(2 * ra * (t * f - s))
+    seams = np.array(seams)
+    seams = seams[(seams.real <= 3) & (np.abs(seams) > 2.5)]
+    th = rng.uniform(np.pi / 2, 1.5 * np.pi, 30)
+    r0 = _radii(mod)[0][1]
+    z = np.concatenate([z, seams, r0 * (1 + 1e-9) * np.exp(1j * th),
+                        r0 * (1 - 1e-9) * np.exp(1j * th)])
     a = np.geomspace(2, 1e4, 40)
     z = np.concatenate([z, -a, -a + 1e-9j * a, 1j * a, rng.uniform(0, 3, 40) + 1j * a])
     worst, where = _worst(mod.phi(z), z, GaussianReference("0.2").phi_and_kappa)

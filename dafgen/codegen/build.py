@@ -16,7 +16,7 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen.codegen import end_expansion, fallback, outer, partial, selfcheck
+from dafgen.codegen import end_expansion, fallback, outer, partial, selfcheck, special
 from dafgen.codegen.derive import NotElementary, closed_form
 from dafgen.codegen.moments import ShapeQuadrature
 from dafgen.codegen.printer import horner, number, print_expr, wrapped
@@ -205,7 +205,10 @@ def build(source, rel_source, log=print, gates=True):
         cf = None
         say(f"no elementary closed form ({exc}); using the fallback route")
     if cf is None:
-        route = end_expansion if end_expansion.applies(valid) else fallback
+        if special.applies(valid):      # a Gaussian piece: the scaled-erfc closed form
+            route = special
+        else:
+            route = end_expansion if end_expansion.applies(valid) else fallback
         fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
         pp = _partial(valid, source, say, algebraic=route is fallback)
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],

@@ -59,7 +59,8 @@ KILL_POINTS = ("after-first-file", "before-swap", "between-renames", "after-swap
 
 GENERATOR_MODULES = ("symbols", "safe_expr", "shape_file", "pieces", "validate", "derive",
                      "moments", "series", "outer", "fallback", "end_expansion", "printer",
-                     "render", "build", "selfcheck", "generate", "limits", "partial")
+                     "render", "build", "selfcheck", "generate", "limits", "partial",
+                     "special")
 
 
 def generator_version():

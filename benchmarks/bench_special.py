@@ -1,0 +1,105 @@
+"""Issue 13 benchmark: the library gaussian before/after the special-function route.
+
+Run from the repository root:  python benchmarks/bench_special.py [--points 1000000]
+[--before REV] [--stress 600]
+
+* "before" is ``generated/gaussian.py`` at git revision REV (default ``main``: the
+  end-expansion fallback), "after" the working tree's (the scaled-erfc closed form);
+* throughput on the DAF benchmark's distribution (bench_daf.py: |γ| log-uniform in
+  [1e-3, 1e3], angles over the closed left half-plane), as ratios to one ``np.exp`` on
+  the same array measured in this same run (goal ≤ 4×), best of 5, alternated;
+* accuracy: worst err / (8·max(1, κ)·ε) (units of the bar; ≤ 1 passes) on the stress set
+  of tests/stress.py against the exact erf form of tests/reference.py (mpmath, adaptive
+  precision, shares no code with the generator).
+"""
+
+import argparse
+import importlib.util
+import math
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+
+from reference import GaussianReference  # noqa: E402
+from stress import stress_points  # noqa: E402
+
+EPS = 2.220446049250313e-16
+BAR = 8.0
+
+
+def _load(path, name):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def best_time(fn, arg, repeat=5):
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(arg)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def worst_in_bars(mod, z, ref):
+    worst = 0.0
+    for g, got in zip(z, mod.phi(z)):
+        want, kappa = ref.phi_and_kappa(g)
+        err = 0.0 if want == 0 and got == 0 else abs(got - want) / abs(want) / (
+            max(1.0, kappa) * EPS)
+        worst = max(worst, err)
+    return worst / BAR
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=1_000_000)
+    ap.add_argument("--before", default="main")
+    ap.add_argument("--stress", type=int, default=600)
+    args = ap.parse_args()
+    old_src = subprocess.run(["git", "-C", str(ROOT), "show",
+                              f"{args.before}:generated/gaussian.py"],
+                             capture_output=True, text=True, check=True).stdout
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "gaussian_before.py"
+        p.write_text(old_src)
+        before = _load(p, "gaussian_before")
+    after = _load(ROOT / "generated" / "gaussian.py", "gaussian_after")
+    print(f"before: {args.before}:generated/gaussian.py  ({before.METHOD[:60]}...)")
+    print(f"after:  generated/gaussian.py  ({after.METHOD[:60]}...)\n")
+
+    rng = np.random.default_rng(2026)
+    g = 10 ** rng.uniform(-3, 3, args.points) * np.exp(
+        1j * rng.uniform(np.pi / 2, 3 * np.pi / 2, args.points))
+    ratios = {"before": [], "after": []}
+    for _ in range(3):              # alternate, so that a change of machine load hits both
+        t_exp = best_time(np.exp, g)
+        ratios["before"].append(best_time(before.phi, g) / t_exp)
+        ratios["after"].append(best_time(after.phi, g) / t_exp)
+    print(f"throughput, x one np.exp on {args.points:.0e} points (3 alternated rounds, "
+          "best of 5 each):")
+    for k, v in ratios.items():
+        print(f"  {k:6s} " + "  ".join(f"{r:5.2f}" for r in v) + f"   (min {min(v):.2f})")
+    print("  speed-up after/before per round: " + "  ".join(
+        f"{b / a:4.2f}" for b, a in zip(ratios["before"], ratios["after"])))
+
+    ref = GaussianReference("0.2")
+    for label, mod in (("before", before), ("after", after)):
+        radii = [(complex(b["center"]), b["radius"]) for b in mod.BRANCHES
+                 if b["kind"] == "series"]
+        z = stress_points((), radii, seed=7, n=args.stress)
+        print(f"accuracy {label:6s}: worst {worst_in_bars(mod, z, ref):.3f} x the bar "
+              f"(8 max(1, kappa) eps) on {z.size} stress points")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,414 @@
+"""Φ in closed form with a special function: Gaussian pieces, through a scaled erfc.
+
+Applies to one analytic piece r̃(ξ) = A·e^{−a(ξ−c)²} + B on [0, 1] (a > 0; A, B, a, c
+constants, found exactly by sympy: one ``exp`` of a quadratic polynomial in ξ, linear in
+that exponential). Completing the square in Eq. (13),
+
+    γ∫₀¹ e^{γ(1−ξ)} e^{−a(ξ−c)²} dξ = γ √π/(2√a) e^{γ(1−c)+γ²/(4a)} [erf t₁ − erf t₀],
+    t₀ = −s₀ + γ/(2√a),  t₁ = t₀ + √a,  s₀ = √a·c,  s₁ = √a·(1−c).
+
+Printed as it stands this overflows (e^{γ²/(4a)}) and cancels (erf t₁ − erf t₀, and the
+end terms against B(e^γ − 1)), so it is rewritten, with g₀ = e^{−as₀²/a}, g₁ = e^{−as₁²/a}
+(the Gaussian at the ends), e(t) = √π·erfcx(t) and f(t) = 1 − t·e(t) (both for Re t ≥ 0,
+where |e| ≤ √π and f ~ 1/(2t²) is small), as
+
+    Φ = r̃(0)e^γ − r̃(1) + A g₁·[f(t₁) + s₁e(t₁)]            (Re t₁ ≥ 0; else τ = −t₁:
+                                                             A g₁·[f(τ) − s₁e(τ)])
+        + e^γ A g₀·[s₀e(t₀) − f(t₀)]                        (Re t₀ ≥ 0; else τ = −t₀:
+                                                             −e^γ A g₀·[f(τ) + s₀e(τ)])
+        + A √π (γ/√a) e^{γ(1−c)+γ²/(4a)}                    (only when Re t₀ < 0 ≤ Re t₁).
+
+The terms B(e^γ − 1) and the leading parts ±A g·1 of γ·(end terms) cancel analytically
+(that is what f is for); no exponential is larger than e^{Re γ} or e^{max E} over the
+straddle strip (refused when that could overflow), and Re γ > 700 goes through logarithms.
+
+scipy.special.wofz is NOT used: it is off by up to ~170 ulps for 3 ≲ |z| ≲ 7 (measured
+against mpmath), far above the bar. e and f are evaluated by the generated module itself:
+for 0 ≤ Re t < 6, |Im t| < 7 by degree-30 Taylor polynomials about the centres
+(i + ½) + (j + ½)i of a unit grid on [0, 6] × [0, 7], coefficients from mpmath at 40 digits
+through the exact recurrence (k+1)e_{k+1} = 2t_c e_k + 2e_{k−1} (conjugate symmetry for
+Im t < 0); elsewhere by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
+D = t + 1/(t + (3/2)/(t + 2/(t + …))),
+f = q/(t + q), q = ½/D (no overflow at any |t|), with fewer terms for larger |t|. Both are
+checked against mpmath here before anything is written; the assembled Φ is self-checked
+against 30-digit quadrature of Eq. (13).
+"""
+
+import functools
+import math
+import textwrap
+
+import mpmath
+import numpy as np
+import sympy
+
+from dafgen.codegen.fallback import BAR, EPS, R_S_CANDIDATES, Fallback, _score
+from dafgen.codegen.printer import number
+from dafgen.codegen.safe_expr import ShapeError
+from dafgen.codegen.series import choose_radius
+from dafgen.codegen.symbols import xi
+
+GRID = 6                 # Taylor cells [i, i+1] x [j, j+1], 0 <= i < GRID, 0 <= j < GRID_IM
+GRID_IM = 7              # (one more row: the continued fraction is slow on the imaginary axis)
+DEGREE = 30              # Taylor degree per cell (radius sqrt(2)/2): <= 1 ulp, checked below
+CF_BANDS = ((12.0, 24), (50.0, 12), (math.inf, 6))   # (|t| below, continued-fraction terms)
+MAX_EXPONENT = 600.0     # refuse shapes whose straddle exponent could exceed this
+OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (for the series radius)
+TABLE_DPS = 40
+F_MAX = 1.0               # max |f(t)| over Re t >= 0 (checked in _check_table)
+
+
+def _constant(expr, where):
+    """``expr`` if it does not depend on ξ (checked at 40 digits on seven points), else None."""
+    expr = sympy.simplify(expr)
+    if not expr.has(xi):
+        return expr
+    vals = [sympy.N(expr.subs(xi, sympy.Rational(k, 7)), 40) for k in range(1, 8)]
+    if any(not v.is_number for v in vals):
+        return None
+    if max(abs(v - vals[0]) for v in vals) > 1e-35 * max(1, abs(vals[0])):
+        return None
+    return expr.subs(xi, sympy.Rational(1, 2))
+
+
+def gaussian_parts(valid):
+    """(A, B, a, c) as sympy numbers when r̃ = A e^{−a(ξ−c)²} + B on one piece [0, 1], else
+    None. Found from r̃''/r̃' = 1/(ξ − c) − 2a(ξ − c), which sympy reduces to a rational
+    function exactly when r̃ is such a Gaussian; A and B are then checked to be constants."""
+    if len(valid.pieces) != 1:
+        return None
+    p = valid.pieces[0]
+    if p.lo != 0 or p.hi != 1 or not p.expr.has(sympy.exp):
+        return None
+    r = p.expr
+    r1 = sympy.diff(r, xi)
+    rho = sympy.cancel(sympy.powsimp(sympy.expand(sympy.diff(r1, xi) / r1), combine="exp"))
+    if rho.has(sympy.exp) or not rho.is_rational_function(xi):
+        return None
+    num, den = sympy.fraction(sympy.together(rho))
+    den = sympy.Poly(den, xi)
+    if den.degree() != 1:
+        return None
+    c = -den.all_coeffs()[1] / den.all_coeffs()[0]
+    pq = sympy.Poly(sympy.cancel(rho * (xi - c)), xi) if sympy.cancel(
+        rho * (xi - c)).is_polynomial(xi) else None
+    if pq is None or pq.degree() != 2:
+        return None
+    a = -pq.all_coeffs()[0] / 2
+    if sympy.expand(pq.as_expr() - (1 - 2 * a * (xi - c) ** 2)) != 0 or not sympy.N(a) > 0:
+        return None
+    g = sympy.exp(-a * (xi - c) ** 2)
+    A = _constant(r1 / (-2 * a * (xi - c) * g), "A")
+    if A is None:
+        return None
+    B = _constant(r - A * g, "B")
+    if B is None or not all(v.is_number for v in (A, B, a, c)):
+        return None
+    return A, B, a, c
+
+
+def applies(valid):
+    return gaussian_parts(valid) is not None
+
+
+@functools.lru_cache(maxsize=1)
+def erfcx_table():
+    """(E, F): complex arrays of shape (DEGREE+1, GRID*GRID), Taylor coefficients of
+    e(t) = √π erfcx(t) and f(t) = 1 − t e(t) about the centre of cell i*GRID + j."""
+    E = np.zeros((DEGREE + 1, GRID * GRID_IM), complex)
+    F = np.zeros((DEGREE + 1, GRID * GRID_IM), complex)
+    with mpmath.workdps(TABLE_DPS):
+        sp = mpmath.sqrt(mpmath.pi)
+        for i in range(GRID):
+            for j in range(GRID_IM):
+                tc = mpmath.mpc(i + 0.5, j + 0.5)
+                e = [mpmath.erfc(tc) * mpmath.exp(tc * tc)]
+                e.append(2 * tc * e[0] - 2 / sp)
+                for k in range(1, DEGREE):
+                    e.append((2 * tc * e[k] + 2 * e[k - 1]) / (k + 1))
+                f = [1 - sp * tc * e[0]] + [-sp * (tc * e[k] + e[k - 1])
+                                            for k in range(1, DEGREE + 1)]
+                E[:, i * GRID_IM + j] = [complex(sp * v) for v in e]
+                F[:, i * GRID_IM + j] = [complex(v) for v in f]
+    return E, F
+
+
+def _row(values):
+    """``[...],`` of complex literals, 8-space indented, lines within 100."""
+    text = ", ".join(number(complex(v)) for v in values) + ","
+    body = textwrap.wrap(text, width=92, break_long_words=False, break_on_hyphens=False)
+    return ["    ["] + ["        " + line for line in body] + ["    ],"]
+
+
+def runtime_code(consts):
+    """The code of ``_erfcx_f`` and ``_outer`` (numpy only) for the constants ``consts``."""
+    E, F = erfcx_table()
+    P = F.copy()
+    P[:, 0] = E[:, 0]           # cell (0, 0): e itself (f = 1 - t e loses nothing there)
+    out = ["", "", "# Taylor coefficients per unit cell of [0, "
+           f"{GRID}] x [0, {GRID_IM}] (index i*{GRID_IM} + j, centre",
+           "# (i+1/2) + (j+1/2)i), _ERFCX_P[k][cell] (dafgen/codegen/special.py, mpmath at "
+           f"{TABLE_DPS}",
+           "# digits): of e(t) = sqrt(pi)*erfcx(t) in cell 0 (|t| < 1.5, where f = 1 - t*e",
+           "# cancels little), of f(t) = 1 - t*e(t) in every other cell (|t| >= 1, where",
+           "# e = (1 - f)/t cancels little).",
+           "_ERFCX_P = np.array(["]
+    for k in range(DEGREE + 1):
+        out += _row(P[k])
+    out += ["])", f"_ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range({GRID}) "
+            f"for j in range({GRID_IM})])"]
+    for key in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A", "ASQ", "B0"):
+        out.append(f"_G_{key} = {number(consts[key])}")
+    out += [
+        "", "",
+        "def _erfcx_f(t):",
+        "    # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for",
+        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}, the Laplace continued fraction elsewhere (NaN",
+        "    # stays NaN).",
+        "    e = np.empty_like(t)",
+        "    f = np.empty_like(t)",
+        "    a2 = t.real * t.real + t.imag * t.imag",
+        f"    near = (t.real < {number(float(GRID))}) & "
+        f"(np.abs(t.imag) < {number(float(GRID_IM))})",
+        "    m = np.flatnonzero(near)",
+        "    if m.size:",
+        "        u = t[m]",
+        "        flip = u.imag < 0",
+        "        u[flip] = np.conj(u[flip])",
+        f"        i = np.minimum(u.real.astype(np.intp), {GRID - 1})",
+        f"        c = i * {GRID_IM} + np.minimum(u.imag.astype(np.intp), {GRID_IM - 1})",
+        "        h = u - np.take(_ERFCX_C, c)",
+        "        q = np.take(_ERFCX_P, c, axis=1)",
+        f"        p = q[{DEGREE}].copy()",
+        f"        for k in range({DEGREE - 1}, -1, -1):",
+        "            p *= h",
+        "            p += q[k]",
+        "        zero = c == 0",
+        "        ee = p.copy()",
+        "        ff = p.copy()",
+        "        nz = ~zero",
+        "        ee[nz] = (1.0 - p[nz]) / u[nz]",
+        "        ff[zero] = 1.0 - u[zero] * p[zero]",
+        "        ee[flip] = np.conj(ee[flip])",
+        "        ff[flip] = np.conj(ff[flip])",
+        "        e[m] = ee",
+        "        f[m] = ff",
+        "    lo = ~near",
+    ]
+    for hi, n in CF_BANDS:
+        cond = "lo" if hi == math.inf else f"lo & (a2 < {number(hi * hi)})"
+        out += [
+            f"    m = np.flatnonzero({cond})",
+            "    if m.size:",
+            "        u = t[m]",
+            "        d = u.copy()",
+            f"        for k in range({n}, 2, -1):",
+            "            d = u + (0.5 * k) / d",
+            "        q = 0.5 / (u + 1.0 / d)",
+            "        s = u + q",
+            "        e[m] = 1.0 / s",
+            "        f[m] = q / s",
+        ]
+        if hi != math.inf:
+            out.append("        lo[m] = False")
+    out += [
+        "    return e, f",
+        "", "",
+        "def _gauss(g):",
+        "    # Phi outside the series disk: the scaled erfc form (module docstring of",
+        "    # dafgen/codegen/special.py). The e^g side only where it can reach 2^-60 of the",
+        "    # rest (its size is at most e^Re(g) * _G_B0); Re(g) > 700 in logarithms.",
+        "    t0 = g * (0.5 / _G_RA) - _G_S0",
+        "    t1 = t0 + _G_RA",
+        "    p0 = t0.real >= 0",
+        "    p1 = t1.real >= 0",
+        "    e1, f1 = _erfcx_f(np.where(p1, t1, -t1))",
+        "    out = _G_AG1 * np.where(p1, f1 + _G_S1 * e1, f1 - _G_S1 * e1) - _G_R1",
+        "    mid = np.flatnonzero(p1 & ~p0)",
+        "    if mid.size:",
+        "        z = g[mid]",
+        "        out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))",
+        "    with np.errstate(over='ignore', invalid='ignore'):",
+        "        need = ~(np.exp(g.real) * _G_B0 <= 8.673617379884035e-19 * np.abs(out))",
+        "    m = np.flatnonzero(need)",
+        "    if m.size:",
+        "        z = g[m]",
+        "        u = t0[m]",
+        "        q = p0[m]",
+        "        e0, f0 = _erfcx_f(np.where(q, u, -u))",
+        "        end0 = _G_AG0 * np.where(q, _G_S0 * e0 - f0, -(f0 + _G_S0 * e0)) + _G_R0",
+        "        big = z.real > 700.0",
+        "        if big.any():",
+        "            with np.errstate(divide='ignore'):",
+        "                side = np.where(big, np.exp(z + np.log(end0)), np.exp(z) * end0)",
+        "        else:",
+        "            side = np.exp(z) * end0",
+        "        out[m] += side",
+        "    return out",
+        "", "",
+        "def _outer(g):",
+        "    out = _gauss(g)",
+        "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
+        "    out.imag[g.imag == 0] = 0.0",
+        "    return out",
+        "", "",
+        "_outer_large = _outer",
+    ]
+    return "\n".join(out)
+
+
+def _check_table(where):
+    """e and f of the generated code against mpmath on the cells, the seam and the CF bands."""
+    ns = {"np": np}
+    exec(runtime_code(_dummy_consts()), ns)   # noqa: S102 - our own generated code
+    rng = np.random.default_rng(13)
+    r = np.concatenate([rng.uniform(0, GRID_IM + 3, 300), np.geomspace(GRID, 1e6, 120)])
+    th = rng.uniform(-np.pi / 2, np.pi / 2, r.size)
+    th[::7] = np.pi / 2
+    th[1::7] = -np.pi / 2
+    th[2::7] = 0.0
+    t = r * np.exp(1j * th)
+    t.real = np.maximum(t.real, 0.0)
+    edge = rng.uniform(0, GRID_IM, 40)       # both sides of the cell/fraction seams
+    t = np.concatenate([t, GRID * (1 - 1e-12) + 1j * edge, GRID * (1 + 1e-12) + 1j * edge,
+                        edge * 6 / 7 + 1j * GRID_IM * (1 - 1e-12),
+                        edge * 6 / 7 + 1j * GRID_IM * (1 + 1e-12)])
+    e, f = ns["_erfcx_f"](t)
+    worst = 0.0
+    with mpmath.workdps(TABLE_DPS):
+        sp = mpmath.sqrt(mpmath.pi)
+        for tt, ee, ff in zip(t, e, f):
+            u = mpmath.mpc(tt.real, tt.imag)
+            ex = sp * mpmath.erfc(u) * mpmath.exp(u * u)
+            fx = 1 - u * ex
+            worst = max(worst, float(abs(ee - ex) / abs(ex)), float(abs(ff - fx) / abs(fx)))
+    grid = np.concatenate([np.linspace(0, 30, 301)[:, None] + 1j * np.linspace(-60, 60, 601)]
+                          ).ravel()
+    fmax = float(np.max(np.abs(ns["_erfcx_f"](grid)[1])))
+    if not fmax <= F_MAX:
+        raise ShapeError(f"{where}: max |f| on Re t >= 0 is {fmax:.3g} > F_MAX = {F_MAX}")
+    if not worst <= 4 * EPS:
+        raise ShapeError(f"{where}: the scaled erfc evaluator misses 4 eps ({worst:.3g})")
+    return worst / EPS
+
+
+def _dummy_consts():
+    return {k: 1.0 for k in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A",
+                             "ASQ", "B0")}
+
+
+def constants(parts, where):
+    A, B, a, c = parts
+    with mpmath.workdps(40):
+        Am, Bm, am, cm = (mpmath.mpf(sympy.N(v, 45)) for v in (A, B, a, c))
+        ra = mpmath.sqrt(am)
+        g0 = mpmath.exp(-am * cm**2)
+        g1 = mpmath.exp(-am * (1 - cm) ** 2)
+        # Largest real part of the straddle exponent E = g(1-c) + g^2/(4a) over the strip
+        # where Re t0 < 0 <= Re t1, i.e. 2a(c-1) <= Re g < 2ac (Re g^2 <= (Re g)^2).
+        x = [2 * am * (cm - 1), 2 * am * cm]
+        top = max(abs(v) * abs(1 - cm) + v * v / (4 * am) for v in x)
+        if top > MAX_EXPONENT:
+            raise ShapeError(f"{where}: the Gaussian is too narrow for the scaled erfc route "
+                             f"(exponent up to {float(top):.3g} > {MAX_EXPONENT:g})")
+        # |e^g side| <= e^Re(g) (|r(0)| + |A g0| (max|f| + s0 max|e|)) over Re t >= 0, with
+        # |e| <= sqrt(pi) (|erfcx| <= 1 there) and max|f| measured (F_MAX, doubled).
+        b0 = abs(Am * g0 + Bm) + abs(Am * g0) * (2 * F_MAX + ra * cm * mpmath.sqrt(mpmath.pi))
+        return {"B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
+                "R0": float(Am * g0 + Bm), "R1": float(Am * g1 + Bm), "RA": float(ra),
+                "S0": float(ra * cm), "S1": float(ra * (1 - cm)), "C1": float(1 - cm),
+                "INV4A": float(1 / (4 * am)), "ASQ": float(Am * mpmath.sqrt(mpmath.pi) / ra)}
+
+
+class _ExactErf:
+    """Φ and κ from the erf form at adaptive mpmath precision: erf t₁ − erf t₀ taken as an
+    erfc difference on the side where erfc is small, mpmath having no exponent range limit;
+    the cancellations the runtime form avoids analytically are paid for in digits (the
+    precision is raised until two evaluations 20 digits apart agree to 28 digits)."""
+
+    def __init__(self, parts):
+        self.parts = [sympy.N(v, 80) for v in parts]
+
+    def _value(self, g, dps):
+        with mpmath.workdps(dps):
+            A, B, a, c = (mpmath.mpf(str(v)) for v in self.parts)
+            g = mpmath.mpc(g)
+            ra = mpmath.sqrt(a)
+            t0 = -ra * c + g / (2 * ra)
+            t1 = t0 + ra
+            if t0.real >= 0:          # erf difference as erfc on the side where it is small
+                d = mpmath.erfc(t0) - mpmath.erfc(t1)
+            elif t1.real <= 0:
+                d = mpmath.erfc(-t1) - mpmath.erfc(-t0)
+            else:
+                d = mpmath.erf(t1) - mpmath.erf(t0)
+            i = (mpmath.sqrt(mpmath.pi) / (2 * ra) * mpmath.exp(g * (1 - c) + g * g / (4 * a))
+                 * d)
+            return g * A * i + B * mpmath.expm1(g)
+
+    def phi(self, z, dps=40):
+        while True:
+            v1, v2 = self._value(z, dps), self._value(z, dps + 20)
+            if abs(v1 - v2) <= mpmath.mpf(10) ** -28 * abs(v2):
+                return v2, dps + 20
+            dps *= 2
+
+    def phi_and_kappa(self, z):
+        v, dps = self.phi(z)
+        with mpmath.workdps(dps + 40):
+            h = mpmath.mpf(10) ** -15 * max(1, abs(z))
+            g = mpmath.mpc(z)
+            d = (self._value(g + h, dps + 40) - self._value(g - h, dps + 40)) / (2 * h)
+            return complex(v), float(abs(g * d / v))
+
+
+def prepare(valid, quadrature, symmetric, log, where="<shape>"):
+    """Series about 0 and the scaled-erfc closed form outside; checked, or ShapeError."""
+    where = f"{where}: special-function route (scaled erfc)"
+    parts = gaussian_parts(valid)
+    if parts is None:
+        raise ShapeError(f"{where}: not a Gaussian piece A*exp(-a*(xi-c)**2) + B")
+    A, B, a, c = parts
+    log(f"Gaussian piece: A = {float(sympy.N(A)):.17g}, B = {float(sympy.N(B)):.17g}, "
+        f"a = {float(sympy.N(a)):.17g}, c = {float(sympy.N(c)):.17g}")
+    consts = constants(parts, where)
+    werr = _check_table(where)
+    log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
+        f"{werr:.2g} eps")
+    code = runtime_code(consts)
+    ns = {"np": np}
+    exec(code, ns)   # noqa: S102 - the code that will be written
+    outer = ns["_outer"]
+
+    def outer_error(z, phi, dphi):
+        return np.full(np.shape(z), OUTER_ESTIMATE)
+
+    zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
+        f"error {score:.2g} x max(1, kappa) eps")
+
+    exact = _ExactErf(parts)
+    rng = np.random.default_rng(2024)
+    mags = np.geomspace(zero.radius, 1e4, 24)
+    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
+    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
+                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    ref = [exact.phi_and_kappa(complex(v)) for v in pts]
+    worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
+    # and the unchanged quadrature check where 30 digits suffice (|gamma| <= 20)
+    near = pts[np.abs(pts) <= 20]
+    qref = np.array([complex(quadrature.phi(complex(v), dps=30)) for v in near])
+    qk = np.array([exact.phi_and_kappa(complex(v))[1] for v in near])
+    worst = max(worst, _score(outer(near), qref, qk))
+    log(f"self-check against the erf form at adaptive precision (to |gamma| = 1e4) and 30-digit "
+        f"quadrature (|gamma| <= 20): worst error {worst:.2g} x max(1, kappa) eps")
+    if not worst <= BAR:
+        raise ShapeError(f"{where}: misses the accuracy bar ({worst:.3g} > {BAR} x max(1, "
+                         "kappa) eps); not generating it")
+    method = (f"closed form with a special function (scaled erfc, evaluated in-module): "
+              f"moment series for |gamma| < {zero.radius:.3g}; beyond, the erfc form "
+              "rewritten so that nothing cancels or overflows")
+    meta = {"kind": '"special function"', "route": '"scaled erfc"',
+            "gaussian": f"({consts['A']!r}, {float(sympy.N(a))!r}, {float(sympy.N(c))!r})",
+            "taylor_cells": str(GRID * GRID_IM), "taylor_degree": str(DEGREE)}
+    return Fallback(zero=zero, code=code, method=method, meta=meta)
