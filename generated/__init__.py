@@ -27,7 +27,7 @@ SHAPES = (
 MANIFEST = {
     "circular_arc.py": "edc157962419fc6bf3a83a4fc77d984c",
     "cosine.py": "4bbdb4ffafb47047cea0161b66b8672f",
-    "gaussian.py": "03d2562c6b01cb549050ca2f094f96d9",
+    "gaussian.py": "de2b60786c397048b1896430837e78e6",
     "half_sine.py": "abc784cd419b89036840433cd7621a7f",
     "poly2.py": "53c9a1e39f519df3deac05012b420d94",
     "poly4.py": "6fd1f6150130c2dfb20daef200deea2a",

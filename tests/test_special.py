@@ -5,7 +5,6 @@ References are independent of the generator: mpmath's erfc at 40 digits for the 
 the exact erf form of ``tests/reference.py`` (mpmath, adaptive precision) for Φ.
 """
 
-import importlib.util
 import math
 from pathlib import Path
 
@@ -16,7 +15,6 @@ import sympy
 from reference import GaussianReference
 
 from dafgen.codegen import special
-from dafgen.codegen.build import build
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.shape_file import read_shape
 from dafgen.codegen.symbols import xi
@@ -116,36 +114,59 @@ def test_too_narrow_gaussian_is_refused_with_a_clear_error():
         special.constants(parts, "narrow.py")
 
 
-def _load(code, name):
-    spec = importlib.util.spec_from_loader(name, loader=None)
-    mod = importlib.util.module_from_spec(spec)
-    exec(code, mod.__dict__)   # noqa: S102
-    return mod
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sigma,scale", [("0.1", 50), ("0.05", 200)])
 def test_narrow_gaussian_phi_meets_the_bar(sigma, scale, tmp_path):
-    """σ = b/10 and b/20 (normalised like the library's): the phi this route builds, against
-    the exact erf form over the closed left half-plane to |γ| = 1e4, the imaginary axis to
-    1e150 and the strip 0 ≤ Re γ ≤ 3. (Built without the module gates: phi_partial of these
-    shapes still misses the bar through the Taylor panels; see the issue-13 report.)"""
+    """σ = b/10 and b/20 (normalised like the library's): the Φ of this route (its series
+    about 0 inside the disk, the scaled-erfc code outside, as the module would run them),
+    against the exact erf form over the closed left half-plane to |γ| = 1e4, the imaginary
+    axis to 1e150 and the strip 0 ≤ Re γ ≤ 3. (Not a whole module: phi_partial of these
+    shapes still misses the bar through the Taylor panels; see docs/special_functions.md.)"""
+    from dafgen.codegen.moments import ShapeQuadrature
+
     path = tmp_path / "narrow.py"
     path.write_text('"""Narrow Gaussian."""\n\nfrom sympy import exp\n\nfrom dafgen import xi\n\n'
                     f"r = (exp(-{scale} * (xi - 1 / 2) ** 2) - exp(-{scale} / 4)) / "
                     f"(1 - exp(-{scale} / 4))\n")
-    built = build(read_shape(path), "narrow.py", log=lambda m: None, gates=False)
-    assert "special function" in built.method
-    mod = _load(built.code, f"narrow_{scale}")
+    valid = validate(read_shape(path).expr, str(path))
+    fb = special.prepare(valid, ShapeQuadrature(valid.pieces), True, lambda m: None)
+    ns = {"np": np}
+    exec(fb.code, ns)   # noqa: S102
     rng = np.random.default_rng(5)
     a = 10 ** rng.uniform(-3, 4, 150)
     y = 10 ** rng.uniform(0, 150, 30)
     z = np.concatenate([a * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 150)), 1j * a[:60],
                         rng.uniform(0, 3, 60) + 1j * a[60:120], -a[120:], 1j * y, -1j * y])
+    inside = np.abs(z) < fb.zero.radius
+    got = np.empty_like(z)
+    got[inside] = z[inside] * np.exp(z[inside] / 2) * fb.zero.T(z[inside])
+    got[~inside] = ns["_outer"](z[~inside])
     ref = GaussianReference(sigma)
     worst = 0.0
-    for g, val in zip(z, mod.phi(z)):
+    for g, val in zip(z, got):
         want, kappa = ref.phi_and_kappa(g)
         worst = max(worst, abs(val - want) / abs(want) / (max(1, kappa) * EPS))
-    assert worst <= 8, worst
-    assert math.isfinite(worst)
+    assert math.isfinite(worst) and worst <= 8, worst
+
+
+def test_library_gaussian_far_out_follows_the_end_expansion():
+    """|γ| from 1e20 to 1e300 off the right half-plane: Φ = −r̃′(1)/γ + e^γ r̃′(0)/γ + O(γ⁻²)
+    (integration by parts, r̃(0) = r̃(1) = 0), with r̃′ from sympy at 40 digits; the
+    relative O(1/γ) rest is below 1e-19 here. Error relative to the size of the two terms
+    (on the imaginary axis they may cancel: κ ~ |γ| there, and the bar would allow far
+    more; before the fix of r̃(1)'s 40-digit residue Φ was ~1e-42 at |γ| = 1e300)."""
+    from dafgen import daf
+
+    mod = daf("gaussian")
+    expr = validate(read_shape(ROOT / "shapes/gaussian.py").expr, "gaussian").pieces[0].expr
+    d0, d1 = (complex(sympy.N(sympy.diff(expr, xi).subs(xi, v), 40)) for v in (0, 1))
+    rng = np.random.default_rng(9)
+    a = 10 ** rng.uniform(20, 300, 60)
+    th = rng.uniform(np.pi / 2, 1.5 * np.pi, 60)
+    z = np.concatenate([a * np.exp(1j * th), -a, 1j * a, -1j * a])
+    with np.errstate(under="ignore"):
+        want = (np.exp(z) * d0 - d1) / z
+        size = (np.abs(np.exp(z) * d0) + abs(d1)) / np.abs(z)   # the two terms' size
+    got = mod.phi(z)
+    rel = np.abs(got - want) / size
+    assert rel.max() <= 4 * EPS, (rel.max(), z[np.argmax(rel)])

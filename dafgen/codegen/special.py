@@ -314,8 +314,12 @@ def constants(parts, where):
         # |e^g side| <= e^Re(g) (|r(0)| + |A g0| (max|f| + s0 max|e|)) over Re t >= 0, with
         # |e| <= sqrt(pi) (|erfcx| <= 1 there) and max|f| measured (F_MAX, doubled).
         b0 = abs(Am * g0 + Bm) + abs(Am * g0) * (2 * F_MAX + ra * cm * mpmath.sqrt(mpmath.pi))
+        # r(0), r(1): exactly 0 for a validated shape; the 40-digit residue (~1e-42) of
+        # A g + B must not be kept, or it would be all of Phi at |gamma| ~ 1e300.
+        r0, r1 = (Am * g + Bm for g in (g0, g1))
+        r0, r1 = (0.0 if abs(v) < 1e-25 else float(v) for v in (r0, r1))
         return {"B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
-                "R0": float(Am * g0 + Bm), "R1": float(Am * g1 + Bm), "RA": float(ra),
+                "R0": r0, "R1": r1, "RA": float(ra),
                 "S0": float(ra * cm), "S1": float(ra * (1 - cm)), "C1": float(1 - cm),
                 "INV4A": float(1 / (4 * am)), "ASQ": float(Am * mpmath.sqrt(mpmath.pi) / ra)}
 
