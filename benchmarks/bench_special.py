@@ -15,18 +15,17 @@ Run from the repository root:  python benchmarks/bench_special.py [--points 1000
 
 import argparse
 import importlib.util
-import math
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests"), str(ROOT / "benchmarks")]
 
+from bench_daf import best_time  # noqa: E402
 from reference import GaussianReference  # noqa: E402
 from stress import stress_points  # noqa: E402
 
@@ -39,15 +38,6 @@ def _load(path, name):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
-
-
-def best_time(fn, arg, repeat=5):
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn(arg)
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def worst_in_bars(mod, z, ref):
