@@ -807,8 +807,8 @@ def _snap(s, lo, hi):
 
 
 def _re_matmul(q, Gs):
-    """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, in small BLAS
-    blocks (dafgen.harmonics.rows_matmul)."""
+    """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, row by row
+    (dafgen.harmonics.rows_matmul: einsum, no BLAS)."""
     from dafgen.harmonics import rows_matmul
 
     return rows_matmul(np.ascontiguousarray(q, dtype=complex).view(float), Gs)

@@ -523,3 +523,24 @@ def test_profile_file_rows_equal_traverse(tmp_path):
     assert cases["max_load"].tolist() == np.asarray(r.max_load)[:, 0].tolist()
     assert cases["min_load"].tolist() == np.asarray(r.min_load)[:, 0].tolist()
     assert not summ["geometric_rule"].iloc[0]   # the row's own geometry: 35 mm < 40 mm
+
+
+def test_cross_chunk_cache_gives_the_same_rows(tmp_path, small_fleet, monkeypatch):
+    """The optional cross-chunk cache of unit-depth extremes (off by default, see
+    dafgen.screening.CROSS_CHUNK): with it on, rows split over chunks of 2 (so later chunks
+    reuse earlier pairs) equal the uncached screening to RTOL_API, and pairs were reused."""
+    import dafgen.screening as scr
+
+    fleet = load_fleet(small_fleet)
+    survey = write(tmp_path / "rep.csv", REPEATED_SURVEY)
+    _, ref = screen(survey, fleet, cases=True, chunk_rows=2)
+    monkeypatch.setattr(scr, "CROSS_CHUNK", True)
+    monkeypatch.setattr(scr, "_UNIT_CACHE", {})
+    _, got = screen(survey, fleet, cases=True, chunk_rows=2)
+    stored = sum(len(c) for c in scr._UNIT_CACHE.values())
+    sv = pd.read_csv(survey).iloc[ref["row"].to_numpy() - 1]
+    distinct = len(set(zip(ref["vehicle"], ref["speed"], sv["width_mm"], sv["shape"])))
+    assert 0 < stored <= distinct < len(ref)  # repeated (width, speed) pairs were reused
+    for col in ("event_peak", "max_load", "min_load", "load_ratio"):
+        _close(got[col], ref[col])
+    assert (got["lift_off"].to_numpy() == ref["lift_off"].to_numpy()).all()
