@@ -213,6 +213,21 @@ def test_forces_road_footprint_with_library_shapes(capsys):
     assert np.all(np.asarray(with_fp.event_peak) < np.asarray(point.event_peak))
 
 
+def test_forces_library_pothole_with_footprint(capsys):
+    """`dafgen forces --shape ... --footprint L`: the one-feature road of that pothole with
+    the tire footprint, the same event peak and loads as vehicle.pothole(..., footprint=L)."""
+    code, out, err = run(capsys, "forces", "--vehicle", "quarter-car", "--shape", "cosine",
+                         "--depth", "0.02", "--width", "0.1", "--speed", "20",
+                         "--footprint", "0.25", "--json")
+    assert code == 0, err
+    c = json.loads(out)["contacts"][0]
+    r = models.quarter_car().pothole("cosine", 0.02, 0.1, 20.0, footprint=0.25)
+    assert np.isclose(c["event_peak_n"], float(np.ravel(r.event_peak)[0]), rtol=1e-12, atol=0)
+    assert np.isclose(c["max_load_n"], float(np.ravel(r.max_load)[0]), rtol=1e-12, atol=0)
+    point = models.quarter_car().pothole("cosine", 0.02, 0.1, 20.0)
+    assert c["event_peak_n"] < 0.5 * float(np.ravel(point.event_peak)[0])
+
+
 def test_forces_profile_units(capsys, tmp_path):
     prof = Profile.read(PROFILE)
     mm = tmp_path / "p_mm.csv"
@@ -231,7 +246,8 @@ def test_forces_profile_units(capsys, tmp_path):
     (("--profile", PROFILE, "--depth", "0.01"), "--depth describes a library pothole"),
     (("--profile", PROFILE, "--footprint", "0"), "must be a finite number > 0"),
     (("--road", ROAD, "--units", "mm"), "--units applies to --profile only"),
-    (("--depth", "0.01", "--width", "0.5", "--footprint", "0.2"), "--footprint applies only"),
+    (("--depth", "0.01", "--width", "0.5", "--units", "mm"), "--units applies only"),
+    (("--width", "0.5", "--footprint", "0.2"), "needs --depth and --width"),
     (("--depth", "0.01",), "needs --depth and --width"),
     (("--profile", "missing.csv"), "missing.csv"),
 ])

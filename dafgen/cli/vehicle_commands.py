@@ -99,8 +99,8 @@ def register(subparsers):
                     "harmonic (contact point × mode) after the pothole. F is Eq. (2), positive "
                     "when the tire unloads; wheel load = static load − F. Instead of one "
                     "library pothole (--shape, --depth, --width): a measured profile "
-                    "(--profile FILE, CSV or ERD) or a road of features (--road FILE.toml), "
-                    "optionally with a tire footprint (--footprint L).")
+                    "(--profile FILE, CSV or ERD) or a road of features (--road FILE.toml); "
+                    "each optionally with a tire footprint (--footprint L).")
     _common(f, pothole_required=False)
     f.add_argument("--json", action="store_true", help="print JSON instead of a table")
     src = f.add_mutually_exclusive_group()
@@ -115,9 +115,9 @@ def register(subparsers):
                    help="with --profile: units of x and z (m, mm, cm, km, in, ft; or X,Z e.g. "
                         "m,mm) when the file does not state them (default m)")
     f.add_argument("--footprint", metavar="L", type=_positive, default=None,
-                   help="with --profile/--road: tire contact length L [m] > 0 (the road is "
-                        "averaged over L; t = 0 when the front edge of the first patch is at "
-                        "position 0)")
+                   help="tire contact length L [m] > 0 (the road is averaged over L, exactly "
+                        "for library shapes and profiles; t = 0 when the front edge of the "
+                        "first patch is at the road's position 0 / the pothole's start)")
     f.add_argument("--history", metavar="FILE.csv", default=None,
                    help="also write the force history F(t) [N] per contact (and the wheel "
                         "loads if the vehicle has a static load) to a CSV file; time origin "
@@ -250,14 +250,19 @@ def _forces(args):
         except (_BadInput, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-    for opt in ("units", "footprint"):
-        if getattr(args, opt) is not None:
-            print(f"error: --{opt} applies only with --profile or --road", file=sys.stderr)
-            return 2
+    if args.units is not None:
+        print("error: --units applies only with --profile or --road", file=sys.stderr)
+        return 2
     if args.depth is None or args.width is None:
         print("error: a library pothole needs --depth and --width (or give --profile FILE "
               "or --road FILE.toml)", file=sys.stderr)
         return 2
+    if args.footprint is not None:  # the one-feature road of that pothole, averaged
+        try:
+            return _forces_road(args)
+        except (_BadInput, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     return _run(_forces_body, args)
 
 
@@ -267,6 +272,16 @@ def _forces_road(args):
     from dafgen.profile import Profile
     from dafgen.road import Road
 
+    vehicle, label = load_vehicle(args.vehicle)
+    if args.profile is None and args.road is None:  # a library pothole with --footprint
+        from dafgen.library import daf
+
+        shape = args.shape if args.package is None else daf(args.shape, args.package)
+        road = Road([(0.0, shape, args.depth, args.width)])
+        source = {"kind": "road", "file": None,
+                  "description": f"{args.shape} pothole, depth {args.depth:g} m, width "
+                                 f"{args.width:g} m, footprint {args.footprint:g} m"}
+        return _road_output(args, vehicle, label, road, source)
     for opt in ("depth", "width"):
         if getattr(args, opt) is not None:
             raise _BadInput(f"--{opt} describes a library pothole; it does not apply with "
@@ -277,7 +292,6 @@ def _forces_road(args):
     if args.units is not None and args.road is not None:
         raise _BadInput("--units applies to --profile only (a road file gives units per "
                         "feature: units = \"mm\")")
-    vehicle, label = load_vehicle(args.vehicle)
     if args.profile is not None:
         road = Profile.read(args.profile, units=args.units)
         source = {"kind": "profile", "file": str(args.profile),
@@ -290,6 +304,11 @@ def _forces_road(args):
                                  f"{road.length:g} m"}
     if args.footprint is not None:
         source["description"] += f", footprint {args.footprint:g} m"
+    return _road_output(args, vehicle, label, road, source)
+
+
+def _road_output(args, vehicle, label, road, source):
+    """Whole-event table / JSON / history of the traverse of ``road``."""
     res = vehicle.traverse(road, args.speed, footprint=args.footprint)
     data = _forces_data(args, vehicle, label, res, source=source)
     _write_history(args, vehicle, res, source)
