@@ -296,8 +296,9 @@ class RoadResponse(PotholeResponse):
         from dafgen.event import WholeEvent
         from dafgen.profile_event import ProfileEvent, profile_only
 
-        if engine not in ("auto", "general", "profile"):
-            raise ValueError(f"engine must be 'auto', 'general' or 'profile'; got {engine!r}")
+        if engine not in ("auto", "general", "profile", "road"):
+            raise ValueError(f"engine must be 'auto', 'general', 'profile' or 'road'; got "
+                             f"{engine!r}")
         self.road = road
         self.footprint = footprint
         self.shape = None
@@ -314,10 +315,19 @@ class RoadResponse(PotholeResponse):
         if engine == "profile" and not fast:
             raise ValueError("engine='profile' needs a road of profiles only and a vehicle "
                              "whose modes all decay (Re λ < 0)")
-        if fast and engine != "general":
+        if fast and engine not in ("general", "road"):
             w = ProfileEvent(terms, feats, v)
         else:
             w = WholeEvent(terms, feats, v)
+            if engine in ("auto", "road"):
+                from dafgen.road_event import RoadEvent, road_event_applies
+
+                if road_event_applies(w):
+                    w = RoadEvent.from_whole(w)
+                elif engine == "road":
+                    raise ValueError("engine='road' needs more than one speed and features "
+                                     "whose Φ is marched (generated shapes with finite "
+                                     "slopes)")
         self._cache = {"whole": w}
         self._t_end = w.end_time().reshape(self.batch_shape)
 
@@ -335,11 +345,16 @@ class RoadResponse(PotholeResponse):
     @property
     def engine(self):
         """Which engine computes the extremes: "profile" (:class:`dafgen.profile_event.
-        ProfileEvent`, every feature a profile) or "general" (:class:`dafgen.event.
+        ProfileEvent`, every feature a profile), "road" (:class:`dafgen.road_event.
+        RoadEvent`, library features at many speeds) or "general" (:class:`dafgen.event.
         WholeEvent`)."""
         from dafgen.profile_event import ProfileEvent
+        from dafgen.road_event import RoadEvent
 
-        return "profile" if isinstance(self._whole(), ProfileEvent) else "general"
+        w = self._whole()
+        if isinstance(w, ProfileEvent):
+            return "profile"
+        return "road" if isinstance(w, RoadEvent) else "general"
 
     @property
     def complex_amplitude(self):

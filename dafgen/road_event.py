@@ -1,0 +1,550 @@
+"""Whole-event extremes of a road of library features, batched over speeds: one march.
+
+:class:`RoadEvent` stands in for :class:`dafgen.event.WholeEvent` (same results, same
+interface for what the responses use: ``extremes()``, ``after_terms()``, ``end_time()``,
+``force(t)``) when the road's features are the same for every speed (a :class:`dafgen.Road`
+traversed at many speeds) and every shape's Φ may be marched (generated modules with finite
+slopes; see ``WholeEvent``). Conventions as in :mod:`dafgen.event`: SI units; F is the
+paper's Eq. (2) dynamic contact force, **positive when the tire unloads**; the wheel load is
+static_load − F; times t [s] from t = 0 when the first contact is at road position 0.
+
+Method (derivation in docs/whole_event.md, "A road at many speeds")
+-------------------------------------------------------------------
+In X = v·t (the first contact's road position) the event positions X_n = x0_f + l_i +
+b_f ξ_bp are the same for every speed. The whole event is one sequence of segments
+[X_n, X_n+1]; on each, the set of (feature, contact) pairs on a feature and their pieces
+are fixed. With the level L_i under contact i left by the features it has passed (Σ a E)
+and r_i the road under it, the modal state is carried as
+
+    Ψ = q − Σ_i d2_i r_i + Σ_i D_i L_i = P + Σ_on a_f D_i Φ_f(γ_f, s),
+
+P the exact contribution of the pairs already past (Σ a D (Φ(γ) + E) e^{λ(t − t_exit)}),
+propagated segment to segment by one complex multiply per mode (and the new exits added),
+never by quadrature. On a segment with pairs on, the samples are uniform in X (so in every
+pair's s), the same s grid for every speed of a chunk (speeds sorted, chunks of similar
+speed; the count is that of the chunk's slowest speed, at least WholeEvent's: 8 per period
+of the fastest mode and 8 per segment), and each pair's Φ is marched as in
+``dafgen.event._phi_march``: Φ(s + δ) = e^{γδ}Φ(s) + γδ ∫₀¹ e^{γδ(1−x)} r̃(s + δx) dx by the
+6-point Gauss–Legendre rule. The shape values at the nodes do not depend on the speed: one
+evaluation per chunk and segment, the increments one product with the per-speed weights.
+A pair's Φ starts at 0 at its entry and continues across the breakpoints of its shape.
+
+**Error bound instead of spot checks.** Writing e^{z(1−x)} = Σ_k z^k (1−x)^k/k! (z = γδ,
+|z| ≤ π/4), the rule's error on a step is Σ_k z^k/k!·e_k with the speed-independent moment
+errors e_k = ∫₀¹ g(x)(1−x)^k dx − Σ_m w_m g(x_m)(1−x_m)^k, g(x) = r̃(s + δx), computed once
+per step (reference by 20- and 24-point Gauss–Legendre, their difference added) for
+k ≤ 16, the rest bounded by 2 max|g| |z|^17 e^{|z|}/17!. |e^{γδ}| ≤ 1, so the error of Φ
+anywhere on a pair's passage is at most |z| Σ_steps (that bound), evaluated per speed and
+mode. Where it exceeds 1e-12 of the largest |Φ| of the pair's passage (the tolerance of the
+general engine's check), or where the marched Φ(γ, 1) differs from ``phi`` by more than
+that, the case is recomputed by :class:`WholeEvent` (never seen on the library shapes).
+The marched Φ at an exit is replaced by ``phi`` (exact).
+
+Extremes: the samples' local extremes within the curvature margin of the case's best value
+are refined exactly as in ``WholeEvent`` (cubic Hermite start, secant steps on F′; F and
+F′ at an iterate from the kept Ψ of its bracket's left sample by the same Gauss–Legendre
+step over the part of the step it needs, ``WholeEvent._refine``); the stretches with no
+pair on (free vibration) are searched by :func:`dafgen.harmonics.signed_extremes` with the
+window extremes as floors, from the exact P at their start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dafgen.event import (
+    _EDGE,
+    _GL_1X,
+    _GL_W,
+    _GL_X,
+    _MARCH_TOL,
+    _MIN_ON,
+    _PER_PERIOD,
+    WholeEvent,
+    _second_derivative,
+    _snap,
+)
+
+__all__ = ["RoadEvent", "road_event_applies"]
+
+_CHUNK_BYTES = 64 * 2 ** 20  # per chunk of speeds (kept Ψ and F at every sample)
+_CHUNK_RATIO = 1.25  # the speeds of one chunk are within this ratio (shared sample counts)
+_K = 16  # moments of the march's error bound (module docstring)
+_REF = [np.polynomial.legendre.leggauss(n) for n in (20, 24)]
+_REF = [(0.5 * (x + 1.0), 0.5 * w) for x, w in _REF]
+_EPS = np.finfo(float).eps
+_DROP = 1e-14  # segments shorter than this × the last event position are merged
+
+
+def road_event_applies(wf):
+    """True when the general engine ``wf`` (WholeEvent) may be replaced by a RoadEvent:
+    more than one speed, features the same for every speed, every feature's Φ marched."""
+    if wf.N < 2 or not wf.features:
+        return False
+    for f in wf.features:
+        if not f["march"]:
+            return False
+        for k in ("x0", "a", "b"):
+            x = f[k]
+            if not np.all(x == x[0]):
+                return False
+    return True
+
+
+class RoadEvent(WholeEvent):
+    """The whole event of one road at N speeds (module docstring); ``terms``, ``features``
+    (dafgen.event.Feature: x0 [m], scale a [m], width b [m], shape; the same for every
+    speed), ``speed`` (N,) [m/s]. Everything but ``extremes()`` is WholeEvent's."""
+
+    def __init__(self, terms, features, speed):
+        super().__init__(terms, features, speed)
+        if not road_event_applies(self):
+            raise ValueError("RoadEvent: the features must be the same for every speed and "
+                             "every shape's Φ marched (use WholeEvent)")
+        self._build()
+
+    @classmethod
+    def from_whole(cls, w):
+        """The RoadEvent of a WholeEvent ``w`` (its per-feature data reused)."""
+        if not road_event_applies(w):
+            raise ValueError("RoadEvent: the features must be the same for every speed and "
+                             "every shape's Φ marched (use WholeEvent)")
+        r = cls.__new__(cls)
+        r.__dict__.update(w.__dict__)
+        r._build()
+        return r
+
+    # ------------------------------------------------------------------ geometry
+    def _build(self):
+        T = self.terms
+        m = T.l.size
+        X = [np.zeros(1)]
+        for f in self.features:
+            x0, b = float(f["x0"][0]), float(f["b"][0])
+            for i in range(m):
+                X.append(x0 + T.l[i] + b * f["bp"])
+        X = np.sort(np.concatenate(X))
+        X_end = float(np.max([float(f["x0"][0]) + T.l[-1] + float(f["b"][0])
+                              for f in self.features]))
+        X = X[X <= X_end]
+        keep = np.r_[True, np.diff(X) > _DROP * X_end]
+        X = X[keep]
+        X[-1] = X_end
+        self._X = X
+        segs = []
+        for n in range(X.size - 1):
+            Xa, Xb = X[n], X[n + 1]
+            Xm = 0.5 * (Xa + Xb)
+            pairs = []
+            level = np.zeros(m)
+            exits = []
+            on_idx = -1
+            for fi, f in enumerate(self.features):
+                x0, a, b = float(f["x0"][0]), float(f["a"][0]), float(f["b"][0])
+                bp = f["bp"]
+                for i in range(m):
+                    lead = x0 + T.l[i]
+                    s_mid = (Xm - lead) / b
+                    if 0.0 <= s_mid < 1.0:
+                        piece = int(np.clip(np.searchsorted(bp, s_mid, side="right") - 1, 0,
+                                            bp.size - 2))
+                        lo, hi = float(bp[piece]), float(bp[piece + 1])
+                        sa = float(_snap(np.array((Xa - lead) / b), lo, hi))
+                        sb = float(_snap(np.array((Xb - lead) / b), lo, hi))
+                        pairs.append(dict(f=fi, i=i, lo=lo, hi=hi, sa=sa, sb=sb, a=a, b=b,
+                                          x_exit=lead + b))
+                        on_idx = i if on_idx < 0 else min(on_idx, i)
+                    elif s_mid >= 1.0:
+                        level[i] += a * f["E"]
+            segs.append(dict(Xa=Xa, Xb=Xb, pairs=pairs, level=level, exits=exits,
+                             on=on_idx))
+        # a pair exits at the end of its last segment (into the exact past part P)
+        for n, sg in enumerate(segs):
+            nxt = {(q["f"], q["i"]) for q in segs[n + 1]["pairs"]} if n + 1 < len(segs) else set()
+            sg["exits"] = [(q["f"], q["i"], q["x_exit"]) for q in sg["pairs"]
+                           if (q["f"], q["i"]) not in nxt]
+        self._segs = segs
+
+    # ------------------------------------------------------------------ extremes
+    def extremes(self, chunk_samples=None):
+        """The dict of :meth:`WholeEvent.extremes` ((N, m) arrays), by the march."""
+        del chunk_samples
+        T = self.terms
+        m = T.l.size
+        N = self.N
+        out = {}
+        for k in ("window_max", "window_min", "passage_max", "passage_min"):
+            out[k] = np.full((N, m), -np.inf if k.endswith("max") else np.inf)
+            out[k + "_t"] = np.zeros((N, m))
+        out["window_max_on"] = np.full((N, m), -1)
+        out["window_min_on"] = np.full((N, m), -1)
+        h = 2 * np.pi / (_PER_PERIOD * np.max(np.abs(T.lam)))
+        order = np.argsort(self.v, kind="stable")
+        vs = self.v[order]
+        # samples per speed at the slowest speed (upper bound of every chunk's count)
+        per = sum(max(math.ceil((s["Xb"] - s["Xa"]) / (vs[0] * h)) + 1, _MIN_ON)
+                  for s in self._segs if s["pairs"])
+        per_case = per * (16 * T.lam.size + 8 * m) + 1
+        cap = max(1, int(_CHUNK_BYTES // per_case))
+        bad = []
+        start = 0
+        while start < N:
+            stop = min(N, start + cap)
+            stop = start + max(1, int(np.searchsorted(vs[start:stop],
+                                                      vs[start] * _CHUNK_RATIO, "right")))
+            cases = order[start:stop]
+            bad.append(cases[self._chunk(cases, h, out)])
+            start = stop
+        bad = np.concatenate(bad)
+        if bad.size:  # the march's bound or check failed: the general engine on those cases
+            feats = [type_feature(f, bad) for f in self.features]
+            sub = WholeEvent(T, feats, self.v[bad])
+            ex = sub.extremes()
+            for k, val in ex.items():
+                out[k][bad] = val
+        return out
+
+    def _chunk(self, cases, h, out):
+        """March one chunk of speeds (sorted, similar); fills ``out``; returns the
+        chunk-local indices of cases whose march bound or check failed."""
+        T = self.terms
+        lam = T.lam
+        m, p = T.l.size, lam.size
+        v = self.v[cases]
+        Nc = v.size
+        v_lo = float(np.min(v))
+        Gs = self._Gs
+        segs = self._segs
+        # the sample layout: the on-segments' slots
+        layout = []
+        S = 0
+        for n, sg in enumerate(segs):
+            if sg["pairs"]:
+                cnt = max(math.ceil((sg["Xb"] - sg["Xa"]) / (v_lo * h)) + 1, _MIN_ON)
+                layout.append((n, S, cnt))
+                S += cnt
+        Psi = np.empty((S, Nc, p), dtype=complex)
+        F = np.empty((S, Nc, m))
+        first = np.zeros(S, dtype=bool)
+        last = np.zeros(S, dtype=bool)
+        slot_seg = np.empty(S, dtype=int)
+        slot_j = np.empty(S, dtype=int)
+        P = np.zeros((Nc, p), dtype=complex)
+        phi_cur = {}  # (f, i) → (Φ (Nc, p), error bound (Nc, p), max|Φ| (Nc, p))
+        bad = np.zeros(Nc, dtype=bool)
+        free = []  # (segment, P at its start)
+        lay = {n: (s0, cnt) for n, s0, cnt in layout}
+        self._ctx = dict(cases=cases, v=v, Psi=Psi, slot_seg=slot_seg, slot_j=slot_j,
+                         lay=lay)
+        for n, sg in enumerate(segs):
+            Lx = sg["Xb"] - sg["Xa"]
+            Lt = Lx / v
+            if not sg["pairs"]:
+                free.append((n, P.copy()))
+                P = P * np.exp(Lt[:, None] * lam)
+                continue
+            s0, cnt = lay[n]
+            sl = slice(s0, s0 + cnt)
+            first[s0] = True
+            last[s0 + cnt - 1] = True
+            slot_seg[sl] = n
+            slot_j[sl] = np.arange(cnt)
+            dt = Lt / (cnt - 1)
+            z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
+            E = np.exp(z)
+            W = z[:, :, None] * _GL_W * np.exp(z[:, :, None] * _GL_1X)  # (Nc, p, M)
+            az = np.abs(z)
+            # the exact past part at every sample (one multiply per step)
+            Pj = np.empty((cnt, Nc, p), dtype=complex)
+            Pj[0] = P
+            for j in range(1, cnt):
+                Pj[j] = Pj[j - 1] * E
+            acc = Pj
+            for pr in sg["pairs"]:
+                key = (pr["f"], pr["i"])
+                f = self.features[pr["f"]]
+                mod = f["mod"]
+                sj = np.linspace(pr["sa"], pr["sb"], cnt)
+                sj[0], sj[-1] = pr["sa"], pr["sb"]
+                delta = (pr["sb"] - pr["sa"]) / (cnt - 1)
+                nodes = sj[:-1, None] + delta * _GL_X
+                R = np.asarray(mod.shape(nodes), dtype=float)  # (cnt−1, M)
+                mom = _moment_bound(mod, sj[:-1], delta, R)  # (K+1,), tail per step
+                if key in phi_cur:
+                    ph0, err0, big0 = phi_cur.pop(key)
+                elif pr["sa"] == 0.0:
+                    ph0 = np.zeros((Nc, p), dtype=complex)
+                    err0 = np.zeros((Nc, p))
+                    big0 = np.zeros((Nc, p))
+                else:  # (not reached: a pair's segments follow one another from its entry)
+                    ph0 = np.asarray(mod.phi_partial(f["gamma"][cases],
+                                                     np.full((Nc, 1), pr["sa"])), complex)
+                    err0 = np.zeros((Nc, p))
+                    big0 = np.abs(ph0)
+                inc = np.einsum("jm,cpm->jcp", R, W.real) + 1j * np.einsum(
+                    "jm,cpm->jcp", R, W.imag)
+                Ph = np.empty((cnt, Nc, p), dtype=complex)
+                Ph[0] = ph0
+                for j in range(1, cnt):
+                    Ph[j] = Ph[j - 1] * E + inc[j - 1]
+                # quadrature (moment bound) and rounding of the recurrence
+                err = err0 + az * _poly_bound(mom, az) + (8 * cnt * _EPS) * np.max(
+                    np.abs(Ph), axis=0)
+                big = np.maximum(big0, np.max(np.abs(Ph), axis=0))
+                if pr["sb"] == 1.0:
+                    exact = f["phi1"][cases]
+                    err_end = np.abs(Ph[-1] - exact)
+                    bad |= np.any((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big),
+                                  axis=1)
+                    Ph[-1] = exact
+                else:
+                    bad |= np.any(err > _MARCH_TOL * big, axis=1)
+                    phi_cur[key] = (Ph[-1], err, big)
+                coef = pr["a"] * T.D[:, pr["i"]]
+                acc = acc + Ph * coef
+            Psi[sl] = acc
+            # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
+            r, rp = self._road(sg, cnt)  # (cnt, m) road and dr/dX under each contact
+            base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
+            Fc = (Psi[sl].reshape(-1, p).view(float) @ Gs).reshape(cnt, Nc, m)
+            Fc += ((base.astype(complex).view(float) @ Gs) - r @ T.K_int.T)[:, None, :]
+            if np.any(T.C_int != 0):
+                Fc -= v[None, :, None] * (rp @ T.C_int.T)[:, None, :]
+            F[sl] = Fc
+            # exits at the segment's end: into the exact past part
+            P = Pj[-1]
+            for fi, i, x_exit in sg["exits"]:
+                f = self.features[fi]
+                lag = np.maximum(sg["Xb"] - x_exit, 0.0) / v
+                P = P + f["amp_after"][i][cases] * np.exp(lag[:, None] * lam)
+        self._ctx.update(first=first, last=last, F=F)
+        self._search(cases, F, first, last, h, out)
+        self._free(cases, free, out)
+        del self._ctx
+        return np.flatnonzero(bad)
+
+    def _road(self, sg, cnt):
+        """Road height r (cnt, m) [m] and dr/dX (cnt, m) under every contact at the
+        segment's samples (slopes one-sided inside the segment's pieces)."""
+        m = self.terms.l.size
+        r = np.tile(sg["level"], (cnt, 1))
+        rp = np.zeros((cnt, m))
+        for pr in sg["pairs"]:
+            mod = self.features[pr["f"]]["mod"]
+            sj = np.linspace(pr["sa"], pr["sb"], cnt)
+            sj[0], sj[-1] = pr["sa"], pr["sb"]
+            r[:, pr["i"]] += pr["a"] * np.asarray(mod.shape(sj), dtype=float)
+            s_sl = np.where((sj >= pr["hi"]) & (pr["hi"] < 1.0), pr["hi"] - _EDGE, sj)
+            rp[:, pr["i"]] += pr["a"] / pr["b"] * np.asarray(mod.slope(s_sl), dtype=float)
+        return r, rp
+
+    # ------------------------------------------------------------------ carried values
+    def _carried(self, rows, cols, tau, deriv2=False):
+        """F, F′ (k, m) at τ [s] after the kept samples (slot rows, chunk-local case cols),
+        inside the same segment: Ψ carried by the Gauss–Legendre step of the march."""
+        T = self.terms
+        lam = T.lam
+        ctx = self._ctx
+        v = ctx["v"][cols]
+        k = rows.size
+        m = T.l.size
+        Fo = np.empty((k, m))
+        dFo = np.empty((k, m))
+        segn = ctx["slot_seg"][rows]
+        damped = np.any(T.C_int != 0)
+        for n in np.unique(segn):
+            sel = np.flatnonzero(segn == n)
+            sg = self._segs[n]
+            _, cnt = ctx["lay"][n]
+            jj = ctx["slot_j"][rows[sel]]
+            tt = tau[sel]
+            vv = v[sel]
+            zt = tt[:, None] * lam
+            psi = ctx["Psi"][rows[sel], cols[sel]] * np.exp(zt)
+            W = zt[:, :, None] * _GL_W * np.exp(zt[:, :, None] * _GL_1X)  # (k, p, M)
+            r = np.tile(sg["level"], (sel.size, 1))
+            rp = np.zeros((sel.size, m))
+            rpp = np.zeros((sel.size, m))
+            for pr in sg["pairs"]:
+                mod = self.features[pr["f"]]["mod"]
+                b = pr["b"]
+                sb = pr["sa"] + (pr["sb"] - pr["sa"]) * jj / (cnt - 1)
+                sb = np.where(jj == cnt - 1, pr["sb"], sb)
+                d = tt * vv / b
+                R = np.asarray(mod.shape(sb[:, None] + d[:, None] * _GL_X), dtype=float)
+                psi += (pr["a"] * T.D[:, pr["i"]]) * np.einsum("km,kpm->kp", R, W)
+                s = np.clip(sb + d, pr["lo"], pr["hi"])
+                r[:, pr["i"]] += pr["a"] * np.asarray(mod.shape(s), dtype=float)
+                s_sl = np.where((s >= pr["hi"]) & (pr["hi"] < 1.0), pr["hi"] - _EDGE, s)
+                rp[:, pr["i"]] += pr["a"] / b * np.asarray(mod.slope(s_sl), dtype=float)
+                if damped:
+                    rpp[:, pr["i"]] += pr["a"] / (b * b) * _second_derivative(
+                        mod, s, pr["lo"], pr["hi"])
+            rdot = rp * vv[:, None]  # dr/dt
+            q = psi - T.D @ sg["level"] + r @ T.d2.T
+            Fo[sel] = (q @ T.G.T).real - r @ T.K_int.T - rdot @ T.C_int.T
+            dq = lam * q + r @ T.d1.T + rdot @ T.d2.T
+            dF = (dq @ T.G.T).real - rdot @ T.K_int.T
+            if damped:
+                dF -= (rpp * (vv * vv)[:, None]) @ T.C_int.T
+            dFo[sel] = dF
+        return Fo, dFo
+
+    def _evaluate(self, c, t, t_ref, deriv=False, phis=None, curv=None):
+        ctx = getattr(self, "_ctx", None)
+        if ctx is None or phis is None or "base" not in phis[0]:
+            return super()._evaluate(c, t, t_ref, deriv, phis, curv)
+        base = phis[0]["base"]
+        Nc = ctx["v"].size
+        rows, cols = base // Nc, base % Nc
+        F, dF = self._carried(rows, cols, t - phis[0]["base_t"])
+        return (F, dF) if deriv else F
+
+    # ------------------------------------------------------------------ the search
+    def _search(self, cases, F, first, last, h, out):
+        """Candidates and their refinement (as WholeEvent._on_segments), rectangular:
+        F (S, Nc, m) at the on-segments' samples."""
+        ctx = self._ctx
+        S, Nc, m = F.shape
+        v = ctx["v"]
+        X = self._X
+        seg_on = np.array([sg["on"] for sg in self._segs])
+        Xa = np.array([sg["Xa"] for sg in self._segs])
+        Xb = np.array([sg["Xb"] for sg in self._segs])
+        sseg, sj = ctx["slot_seg"], ctx["slot_j"]
+        cnt = np.array([ctx["lay"][n][1] for n in sseg])
+        Xs = Xa[sseg] + (Xb[sseg] - Xa[sseg]) * sj / (cnt - 1)  # (S,) sample positions
+        Xs = np.where(sj == cnt - 1, Xb[sseg], Xs)
+        del X
+        prevF = np.empty_like(F)
+        prevF[1:] = F[:-1]
+        prevF[0] = F[0]
+        nxtF = np.empty_like(F)
+        nxtF[:-1] = F[1:]
+        nxtF[-1] = F[-1]
+        fl = (first | last)[:, None, None]
+        d2 = np.where(fl, 0.0, np.abs(nxtF - 2 * F + prevF))
+        marg = d2.copy()
+        marg[1:] = np.maximum(marg[1:], d2[:-1])
+        marg[:-1] = np.maximum(marg[:-1], d2[1:])
+        marg *= 0.5
+        found = []
+        for sign in (1.0, -1.0):
+            A = sign * F
+            loc = (first[:, None, None] | (A >= sign * prevF)) & \
+                (last[:, None, None] | (A >= sign * nxtF))
+            best = np.max(A, axis=0)  # (Nc, m)
+            thr = best[None] - marg - 1e-12 * np.abs(best)[None]
+            rr, cc, oo = np.nonzero(loc & (A >= thr))
+            found.append((sign, rr, cc, oo))
+        del prevF, nxtF, d2, marg
+
+        def t_of(r, c):
+            return Xs[r] / v[c]
+
+        allr = np.concatenate([f_[1] for f_ in found])
+        allc = np.concatenate([f_[2] for f_ in found])
+        # F′ at the candidates and their neighbours (τ = 0 from the kept Ψ)
+        rows_all = np.concatenate([allr, np.maximum(allr - 1, 0), np.minimum(allr + 1, S - 1)])
+        cols_all = np.concatenate([allc, allc, allc])
+        flat = np.unique(rows_all * Nc + cols_all)
+        _, dU = self._carried(flat // Nc, flat % Nc, np.zeros(flat.size))
+
+        def dF(r, c, o):
+            return dU[np.searchsorted(flat, r * Nc + c), o]
+
+        br = []
+        for sign, rr, cc, oo in found:
+            gk = sign * dF(rr, cc, oo)
+            go_right = (gk > 0) & ~last[rr] | first[rr]
+            il = np.where(go_right, rr, rr - 1)
+            ir = np.where(go_right, rr + 1, rr)
+            ok = ~(first[rr] & last[rr])
+            br.append((il[ok], ir[ok], cc[ok], oo[ok], np.full(np.count_nonzero(ok), sign)))
+        il, ir, ic, io, sg = (np.concatenate(x) for x in zip(*br, strict=True))
+        base = il * Nc + ic
+        t_val, val = self._refine(ic, t_of(il, ic), t_of(ir, ic), t_of(il, ic), io, sg, h,
+                                  sg * F[il, ic, io], sg * F[ir, ic, io], sg * dF(il, ic, io),
+                                  sg * dF(ir, ic, io), base=base,
+                                  phis=[dict(Phi=None, map=None)])
+        for sign, rr, cc, oo in found:
+            k = sg == sign
+            all_case = cases[np.concatenate([cc, ic[k]])]
+            all_o = np.concatenate([oo, io[k]])
+            all_val = np.concatenate([sign * F[rr, cc, oo], val[k]])
+            all_t = np.concatenate([t_of(rr, cc), t_val[k]])
+            all_on = np.concatenate([seg_on[sseg[rr]], seg_on[sseg[il[k]]]])
+            name = "max" if sign > 0 else "min"
+            for window in (True, False):
+                key = ("window_" if window else "passage_") + name
+                self._reduce(out, key, all_case, all_o, sign * all_val, all_t,
+                             all_on if window else None, sign, m)
+
+    def _free(self, cases, free, out):
+        """Window extremes on the stretches with no pair on: harmonic sums from the exact
+        past part P at their start (F = Re Σ G P e^{λτ} + offset)."""
+        from dafgen.harmonics import signed_extremes
+
+        if not free:
+            return
+        T = self.terms
+        lam = T.lam
+        m, p = T.l.size, lam.size
+        v = self._ctx["v"]
+        Nc = v.size
+        nf = len(free)
+        c = np.empty((nf, Nc, m, p), dtype=complex)
+        off = np.empty((nf, Nc, m))
+        L = np.empty((nf, Nc))
+        ta = np.empty((nf, Nc))
+        for k, (n, P) in enumerate(free):
+            sg = self._segs[n]
+            c[k] = P[:, None, :] * T.G[None, :, :]
+            q_inf = -(T.d1 @ sg["level"]) / lam
+            off[k] = ((T.G @ q_inf).real - T.K_int @ sg["level"])[None, :]
+            L[k] = (sg["Xb"] - sg["Xa"]) / v
+            ta[k] = sg["Xa"] / v
+        cs = np.broadcast_to(cases[None, :, None], (nf, Nc, m)).reshape(-1)
+        os_ = np.broadcast_to(np.arange(m)[None, None, :], (nf, Nc, m)).reshape(-1)
+        fmax, tmax, fmin, tmin = signed_extremes(
+            c.reshape(-1, p), lam, off.reshape(-1), np.repeat(L.reshape(-1), m),
+            floor_hi=out["window_max"][cs, os_], floor_lo=out["window_min"][cs, os_])
+        t0 = np.repeat(ta.reshape(-1), m)
+        none = np.full(cs.size, -1)
+        self._reduce(out, "window_max", cs, os_, fmax, t0 + tmax, none, 1.0, m)
+        self._reduce(out, "window_min", cs, os_, fmin, t0 + tmin, none, -1.0, m)
+
+
+def type_feature(f, rows):
+    """The dafgen.event.Feature of an engine feature dict, restricted to ``rows``."""
+    from dafgen.event import Feature
+
+    return Feature(f["x0"][rows], f["a"][rows], f["b"][rows], f["mod"])
+
+
+def _moment_bound(mod, s0, delta, R):
+    """Speed-independent data of the march's error bound on the steps [s0, s0 + δ] (module
+    docstring): (K+2,) = Σ_steps |e_k| for k = 0…K and the last entry Σ_steps 2 max|g|."""
+    ks = np.arange(_K + 1)
+    refs = []
+    for x, w in _REF:
+        g = np.asarray(mod.shape(s0[:, None] + delta * x), dtype=float)  # (n, R)
+        refs.append((g * w) @ ((1.0 - x)[:, None] ** ks))  # (n, K+1)
+    rule = (R * _GL_W) @ (_GL_1X[:, None] ** ks)
+    e = np.abs(refs[1] - rule) + np.abs(refs[1] - refs[0])
+    gmax = np.max(np.abs(g), axis=1)  # (the 24 reference nodes)
+    e += 4 * _EPS * gmax[:, None]
+    return np.r_[np.sum(e, axis=0), 2.0 * np.sum(gmax)]
+
+
+def _poly_bound(mom, az):
+    """Σ_k |z|^k/k! · mom[k] + mom[-1]·|z|^(K+1) e^{|z|}/(K+1)! for |z| (Nc, p)."""
+    out = np.zeros(az.shape)
+    term = np.ones(az.shape)
+    for k in range(_K + 1):
+        out += term * mom[k]
+        term = term * az / (k + 1)
+    out += mom[-1] * term * np.exp(az)
+    return out
