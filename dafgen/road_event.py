@@ -66,6 +66,7 @@ from dafgen.event import (
     _second_derivative,
     _snap,
 )
+from dafgen.profile_event import _one_blas_thread
 
 __all__ = ["RoadEvent", "road_event_applies"]
 
@@ -195,9 +196,10 @@ class RoadEvent(WholeEvent):
             stop = start + max(1, int(np.searchsorted(vs[start:stop],
                                                       vs[start] * _CHUNK_RATIO, "right")))
             cases = order[start:stop]
-            bad.append(cases[self._chunk(cases, h, out)])
+            with _one_blas_thread():
+                bad.append(cases[self._chunk(cases, h, out)])
             start = stop
-        bad = np.concatenate(bad)
+        bad = np.concatenate(bad) if bad else np.zeros(0, dtype=int)
         if bad.size:  # the march's bound or check failed: the general engine on those cases
             feats = [type_feature(f, bad) for f in self.features]
             sub = WholeEvent(T, feats, self.v[bad])
@@ -256,22 +258,21 @@ class RoadEvent(WholeEvent):
             E = np.exp(z)
             W = z[:, :, None] * _GL_W * np.exp(z[:, :, None] * _GL_1X)  # (Nc, p, M)
             az = np.abs(z)
-            # the exact past part at every sample (one multiply per step)
-            Pj = np.empty((cnt, Nc, p), dtype=complex)
-            Pj[0] = P
+            # the exact past part at every sample (one multiply per step), into Ψ
+            Ps = Psi[sl]
+            Ps[0] = P
             for j in range(1, cnt):
-                Pj[j] = Pj[j - 1] * E
-            acc = Pj
+                np.multiply(Ps[j - 1], E, out=Ps[j])
+            P = Ps[-1].copy()
+            # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: increments = R @ Wr
+            Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
+            Wr = Wr.view(float)
+            tmp = np.empty((Nc, p), dtype=complex)
             for pr in sg["pairs"]:
                 key = (pr["f"], pr["i"])
                 f = self.features[pr["f"]]
                 mod = f["mod"]
-                sj = np.linspace(pr["sa"], pr["sb"], cnt)
-                sj[0], sj[-1] = pr["sa"], pr["sb"]
-                delta = (pr["sb"] - pr["sa"]) / (cnt - 1)
-                nodes = sj[:-1, None] + delta * _GL_X
-                R = np.asarray(mod.shape(nodes), dtype=float)  # (cnt−1, M)
-                mom = _moment_bound(mod, sj[:-1], delta, R)  # (K+1,), tail per step
+                R, mom = self._nodes(pr, cnt)
                 if key in phi_cur:
                     ph0, err0, big0 = phi_cur.pop(key)
                 elif pr["sa"] == 0.0:
@@ -283,16 +284,18 @@ class RoadEvent(WholeEvent):
                                                      np.full((Nc, 1), pr["sa"])), complex)
                     err0 = np.zeros((Nc, p))
                     big0 = np.abs(ph0)
-                inc = np.einsum("jm,cpm->jcp", R, W.real) + 1j * np.einsum(
-                    "jm,cpm->jcp", R, W.imag)
                 Ph = np.empty((cnt, Nc, p), dtype=complex)
+                Ph[1:] = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # the increments
                 Ph[0] = ph0
                 for j in range(1, cnt):
-                    Ph[j] = Ph[j - 1] * E + inc[j - 1]
+                    np.multiply(Ph[j - 1], E, out=tmp)
+                    Ph[j] += tmp
+                # scale of the tolerance: the largest |Φ| at every 4th sample and the end
+                # (a smaller scale only makes the test stricter)
+                big = np.maximum(big0, np.maximum(np.max(np.abs(Ph[::4]), axis=0),
+                                                  np.abs(Ph[-1])))
                 # quadrature (moment bound) and rounding of the recurrence
-                err = err0 + az * _poly_bound(mom, az) + (8 * cnt * _EPS) * np.max(
-                    np.abs(Ph), axis=0)
-                big = np.maximum(big0, np.max(np.abs(Ph), axis=0))
+                err = err0 + az * _poly_bound(mom, az) + (8 * cnt * _EPS) * big
                 if pr["sb"] == 1.0:
                     exact = f["phi1"][cases]
                     err_end = np.abs(Ph[-1] - exact)
@@ -301,10 +304,9 @@ class RoadEvent(WholeEvent):
                     Ph[-1] = exact
                 else:
                     bad |= np.any(err > _MARCH_TOL * big, axis=1)
-                    phi_cur[key] = (Ph[-1], err, big)
-                coef = pr["a"] * T.D[:, pr["i"]]
-                acc = acc + Ph * coef
-            Psi[sl] = acc
+                    phi_cur[key] = (Ph[-1].copy(), err, big)
+                Ph *= pr["a"] * T.D[:, pr["i"]]
+                Ps += Ph
             # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
             r, rp = self._road(sg, cnt)  # (cnt, m) road and dr/dX under each contact
             base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
@@ -314,7 +316,6 @@ class RoadEvent(WholeEvent):
                 Fc -= v[None, :, None] * (rp @ T.C_int.T)[:, None, :]
             F[sl] = Fc
             # exits at the segment's end: into the exact past part
-            P = Pj[-1]
             for fi, i, x_exit in sg["exits"]:
                 f = self.features[fi]
                 lag = np.maximum(sg["Xb"] - x_exit, 0.0) / v
@@ -324,6 +325,19 @@ class RoadEvent(WholeEvent):
         self._free(cases, free, out)
         del self._ctx
         return np.flatnonzero(bad)
+
+    def _nodes(self, pr, cnt):
+        """Shape values at the Gauss–Legendre nodes of a pair's steps (cnt − 1, M) and the
+        moment data of the march's error bound (speed independent; cached)."""
+        cache = self.__dict__.setdefault("_node_cache", {})
+        key = (pr["f"], pr["sa"], pr["sb"], cnt)
+        if key not in cache:
+            mod = self.features[pr["f"]]["mod"]
+            sj = np.linspace(pr["sa"], pr["sb"], cnt)
+            delta = (pr["sb"] - pr["sa"]) / (cnt - 1)
+            R = np.asarray(mod.shape(sj[:-1, None] + delta * _GL_X), dtype=float)
+            cache[key] = (R, _moment_bound(mod, sj[:-1], delta, R))
+        return cache[key]
 
     def _road(self, sg, cnt):
         """Road height r (cnt, m) [m] and dr/dX (cnt, m) under every contact at the
