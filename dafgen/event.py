@@ -72,6 +72,18 @@ _MARCH_TOL = 1e-12  # marched Φ against phi_partial at a segment's middle and e
 _NEED = ("phi", "phi_partial", "shape", "slope")
 
 
+def empty_extremes(N, m):
+    """The dict of extremes that the engines fill ((N, m) arrays): window_max/min and
+    passage_max/min at ∓inf with their times _t (0) and window_max_on/min_on (−1)."""
+    out = {}
+    for k in ("window_max", "window_min", "passage_max", "passage_min"):
+        out[k] = np.full((N, m), -np.inf if k.endswith("max") else np.inf)
+        out[k + "_t"] = np.zeros((N, m))
+    out["window_max_on"] = np.full((N, m), -1)
+    out["window_min_on"] = np.full((N, m), -1)
+    return out
+
+
 def check_event_shape(shape):
     """The shape module, if it has what the whole-event engine needs; ValueError if not."""
     missing = [a for a in _NEED if not callable(getattr(shape, a, None))]
@@ -462,13 +474,7 @@ class WholeEvent:
         m = T.l.size
         h = 2 * np.pi / (_PER_PERIOD * np.max(np.abs(T.lam)))
         ev = self.event_times()
-        keys = ("window_max", "window_min", "passage_max", "passage_min")
-        out = {}
-        for k in keys:
-            out[k] = np.full((self.N, m), -np.inf if k.endswith("max") else np.inf)
-            out[k + "_t"] = np.zeros((self.N, m))
-        out["window_max_on"] = np.full((self.N, m), -1)
-        out["window_min_on"] = np.full((self.N, m), -1)
+        out = empty_extremes(self.N, m)
         # cases in chunks of about chunk_samples samples
         L = np.diff(ev, axis=1)
         est = np.sum(L, axis=1) / h + _MIN_ON * L.shape[1]

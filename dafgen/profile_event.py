@@ -69,7 +69,7 @@ from dafgen.profile import _z_phi2, _z_phi3
 
 __all__ = ["ProfileEvent", "profile_only"]
 
-_CHUNK_BYTES = 96 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints, step tables)
+_CHUNK_BYTES = 192 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints, step tables)
 _STEP_ULPS = 8  # step lengths equal to within this many ulp of the road length are merged
 _DROP = 1e-14  # intervals shorter than this × the road length are merged (as WholeEvent)
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
@@ -232,12 +232,9 @@ class ProfileEvent:
             T = self.terms
             m, p = T.l.size, T.lam.size
             N = self.N
-            out = {}
-            for k in ("window_max", "window_min", "passage_max", "passage_min"):
-                out[k] = np.full((N, m), -np.inf if k.endswith("max") else np.inf)
-                out[k + "_t"] = np.zeros((N, m))
-            out["window_max_on"] = np.full((N, m), -1)
-            out["window_min_on"] = np.full((N, m), -1)
+            from dafgen.event import empty_extremes
+
+            out = empty_extremes(N, m)
             out["after_c"] = np.zeros((N, m, p), dtype=complex)
             out["after_offset"] = np.zeros((N, m))
             ne = self._X.size
@@ -437,60 +434,48 @@ class ProfileEvent:
             FG = (RG @ flat.T).reshape(-1, nk + 1, Nc)
             sl = slice(k0, k1)
             np.add(FG[:m], Dn[:, k0:k1 + 1, None], out=Fn[:, k0:k1 + 1])
-            if quad:  # moving averages: the tighter bound through the exact F″(0+)
-                # |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ), S ≥ Σ|G||λ||w|:
-                # exact at every Jc-th node, then carried with the rigorous jump bounds (the
-                # largest carried value of a checkpoint group serves the whole group)
+            # |F″| bounds K L²/8 per interval (module docstring). Moving averages (quadratic
+            # pieces): |F″| ≤ |F″(0+)| + τ·S on the interval (|e^{λτ} − 1| ≤ |λ|τ),
+            # S ≥ Σ|G||λ||w|, so the bump is |F″(0+)| L²/8 plus τ S L²/8 with τ ≤ L = ΔX/v.
+            # Linear pieces: |F″| ≤ Σ|G||w| on the interval, w = q″ (w′ = λw inside). Either
+            # way |w| is exact at every Jc-th node and carried over the group's nodes by the
+            # rigorous jump bounds; the largest carried value of a group serves the group.
+            out_b = bump[:, sl]
+            if quad:
                 F2 = FG[m:, :-1]
                 F2 += tab["T2a"][:, sl, None]
                 F2 += vb * tab["T2b"][:, sl, None]
-                if quad:
-                    F2 += v2 * tab["T2c"][:, sl, None]
-                out_b = bump[:, sl]
+                F2 += v2 * tab["T2c"][:, sl, None]
                 np.abs(F2, out=out_b)
                 if uniform:
                     out_b *= fac_u
                 else:
                     out_b *= (1.0 + 1e-9) / 8.0 * iv2
                     out_b *= (dX[sl] * dX[sl])[None, :, None]
-                rows = np.arange(k0, k1, Jc)
-                ng = rows.size
-                Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
-                Wc += lam * lam * bq[0:nk:Jc]
-                Scp = (aGl @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
-                lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
-                Scp += vb * (tab["CJ1"][:, lastg] - tab["CJ1"][:, rows])[:, :, None]
-                Scp += v2 * (tab["CJ2"][:, lastg] - tab["CJ2"][:, rows])[:, :, None]
-                # τ S L²/8 with τ ≤ L = ΔX/v: (1 + 1e-9) S ΔX³/(8 v³), ΔX the group's largest
-                dmax = np.maximum.reduceat(dX[sl], rows - k0)
-                Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 3)[None, :, None] * (iv2 / v)
-                full = (nk // Jc) * Jc
-                if full:
-                    ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
-                    ob += Scp[:, :full // Jc, None, :]
-                if full < nk:
-                    out_b[:, full:] += Scp[:, -1:, :]
+                Mg, cj1, cj2 = aGl, tab["CJ1"], tab["CJ2"]
+                put = np.add  # the bump is |F″(0+)| L²/8 + τ S L²/8
             else:
-                # linear pieces: |F″| ≤ Σ|G||w| on the interval, w = q″ (w′ = λw inside): |w|
-                # exact at every Jc-th node, carried over the group's nodes by the rigorous
-                # jump bounds; one value per group (cheaper, and here as effective)
-                out_b = bump[:, sl]
-                rows = np.arange(k0, k1, Jc)
-                ng = rows.size
-                Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
-                Wc += lam * lam * bq[0:nk:Jc]
-                Scp = (absG @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
-                lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
-                Scp += vb * (tab["CK1"][:, lastg] - tab["CK1"][:, rows])[:, :, None]
-                Scp += v2 * (tab["CK2"][:, lastg] - tab["CK2"][:, rows])[:, :, None]
-                dmax = np.maximum.reduceat(dX[sl], rows - k0)
+                Mg, cj1, cj2 = absG, tab["CK1"], tab["CK2"]
+                put = _assign  # the bump is the group's bound itself
+            rows = np.arange(k0, k1, Jc)
+            ng = rows.size
+            Wc = np.einsum("nr,rk->nk", coefs[rows], Vf).view(complex).reshape(ng, Nc, p)
+            Wc += lam * lam * bq[0:nk:Jc]
+            Scp = (Mg @ np.abs(Wc).reshape(-1, p).T).reshape(m, ng, Nc)
+            lastg = np.minimum(rows + Jc, k1) - 1  # last interval of each group
+            Scp += vb * (cj1[:, lastg] - cj1[:, rows])[:, :, None]
+            Scp += v2 * (cj2[:, lastg] - cj2[:, rows])[:, :, None]
+            dmax = np.maximum.reduceat(dX[sl], rows - k0)  # the group's largest ΔX
+            if quad:  # (1 + 1e-9) S ΔX³/(8 v³)
+                Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 3)[None, :, None] * (iv2 / v)
+            else:  # (1 + 1e-9) S ΔX²/(8 v²)
                 Scp *= ((1.0 + 1e-9) / 8.0 * dmax ** 2)[None, :, None] * iv2
-                full = (nk // Jc) * Jc
-                if full:
-                    ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
-                    ob[...] = Scp[:, :full // Jc, None, :]
-                if full < nk:
-                    out_b[:, full:] = Scp[:, -1:, :]
+            full = (nk // Jc) * Jc
+            if full:
+                ob = out_b[:, :full].reshape(m, full // Jc, Jc, Nc)
+                put(ob, Scp[:, :full // Jc, None, :], out=ob)
+            if full < nk:
+                put(out_b[:, full:], Scp[:, -1:, :], out=out_b[:, full:])
             # per block and kind (passage/free): the best one-sided end values and the
             # largest bounds, while the block is in cache
             for r0, r1, kind in self._segments(k0, k1):
@@ -876,6 +861,12 @@ def _one_blas_thread():
 
         return contextlib.nullcontext()
     return threadpool_limits(1, user_api="blas")
+
+
+def _assign(a, b, out):
+    """out[...] = b (the signature of np.add(a, b, out=out), a unused)."""
+    del a
+    out[...] = b
 
 
 def _interior_bound(fa, ga, fb, gb, K, L):

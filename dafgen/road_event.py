@@ -65,6 +65,7 @@ from dafgen.event import (
     WholeEvent,
     _second_derivative,
     _snap,
+    empty_extremes,
 )
 from dafgen.profile_event import _one_blas_thread
 
@@ -175,12 +176,7 @@ class RoadEvent(WholeEvent):
         T = self.terms
         m = T.l.size
         N = self.N
-        out = {}
-        for k in ("window_max", "window_min", "passage_max", "passage_min"):
-            out[k] = np.full((N, m), -np.inf if k.endswith("max") else np.inf)
-            out[k + "_t"] = np.zeros((N, m))
-        out["window_max_on"] = np.full((N, m), -1)
-        out["window_min_on"] = np.full((N, m), -1)
+        out = empty_extremes(N, m)
         h = 2 * np.pi / (_PER_PERIOD * np.max(np.abs(T.lam)))
         order = np.argsort(self.v, kind="stable")
         vs = self.v[order]
@@ -523,7 +519,7 @@ class RoadEvent(WholeEvent):
         cs = np.broadcast_to(cases[None, :, None], (nf, Nc, m)).reshape(-1)
         os_ = np.broadcast_to(np.arange(m)[None, None, :], (nf, Nc, m)).reshape(-1)
         fmax, tmax, fmin, tmin = signed_extremes(
-            c.reshape(-1, p), lam, off.reshape(-1), np.repeat(L.reshape(-1), m),
+            c.reshape(-1, p), lam, off.reshape(-1), np.repeat(L.reshape(-1), m), chunk=8192,
             floor_hi=out["window_max"][cs, os_], floor_lo=out["window_min"][cs, os_])
         t0 = np.repeat(ta.reshape(-1), m)
         none = np.full(cs.size, -1)

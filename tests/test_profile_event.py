@@ -160,10 +160,15 @@ def test_engine_choice_and_refusals():
     prof = Profile.from_samples([0.0, 0.5, 1.0], [0.0, -0.01, 0.0])
     assert traverse(qc, prof, 10.0).engine == "profile"
     road = Road([(0.0, "cosine", 0.01, 0.5)])
-    assert traverse(qc, road, 10.0).engine == "general"
+    assert traverse(qc, road, 10.0).engine == "general"  # one speed: the general engine
+    assert traverse(qc, road, [10.0, 12.0]).engine == "road"  # the road march (road_event)
+    assert traverse(qc, road, [10.0, 12.0], engine="general").engine == "general"
     with pytest.raises(ValueError, match="engine='profile' needs a road of profiles only"):
         traverse(qc, road, 10.0, engine="profile")
-    with pytest.raises(ValueError, match="engine must be 'auto', 'general' or 'profile'"):
+    with pytest.raises(ValueError, match="engine='road' needs more than one speed"):
+        traverse(qc, road, 10.0, engine="road")
+    with pytest.raises(ValueError, match="engine must be 'auto', 'general', 'profile' or "
+                                         "'road'"):
         traverse(qc, prof, 10.0, engine="fast")
 
 
