@@ -253,7 +253,7 @@ class RoadEvent(WholeEvent):
             z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
             E = np.exp(z)
             W = z[:, :, None] * _GL_W * np.exp(z[:, :, None] * _GL_1X)  # (Nc, p, M)
-            az = np.abs(z)
+            az_max = np.max(np.abs(z), axis=0)  # (p,)
             # the exact past part at every sample (one multiply per step), into Ψ
             Ps = Psi[sl]
             Ps[0] = P
@@ -291,7 +291,8 @@ class RoadEvent(WholeEvent):
                 big = np.maximum(big0, np.maximum(np.max(np.abs(Ph[::4]), axis=0),
                                                   np.abs(Ph[-1])))
                 # quadrature (moment bound) and rounding of the recurrence
-                err = err0 + az * _poly_bound(mom, az) + (8 * cnt * _EPS) * big
+                # (the bound grows with |z|: evaluated at the chunk's largest |z| per mode)
+                err = err0 + az_max * _poly_bound(mom, az_max) + (8 * cnt * _EPS) * big
                 if pr["sb"] == 1.0:
                     exact = f["phi1"][cases]
                     err_end = np.abs(Ph[-1] - exact)
@@ -518,13 +519,29 @@ class RoadEvent(WholeEvent):
             ta[k] = sg["Xa"] / v
         cs = np.broadcast_to(cases[None, :, None], (nf, Nc, m)).reshape(-1)
         os_ = np.broadcast_to(np.arange(m)[None, None, :], (nf, Nc, m)).reshape(-1)
+        c = c.reshape(-1, p)
+        off = off.reshape(-1)
+        fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
+        # |F − offset| ≤ Σ|c| on the stretch (Re λ ≤ 0): rows that cannot beat the floors
+        # (the window extremes so far, which include both ends' values) are not searched
+        env = np.sum(np.abs(c), axis=1)
+        act = np.flatnonzero((off + env > fhi) | (off - env < flo))
+        if act.size == 0:
+            return
         fmax, tmax, fmin, tmin = signed_extremes(
-            c.reshape(-1, p), lam, off.reshape(-1), np.repeat(L.reshape(-1), m), chunk=8192,
-            floor_hi=out["window_max"][cs, os_], floor_lo=out["window_min"][cs, os_])
-        t0 = np.repeat(ta.reshape(-1), m)
+            c[act], lam, off[act], np.repeat(L.reshape(-1), m)[act], chunk=8192,
+            floor_hi=fhi[act], floor_lo=flo[act])
+        t0 = np.repeat(ta.reshape(-1), m)[act]
+        cs, os_ = cs[act], os_[act]
+        hi = fmax > fhi[act]  # only a better value changes the window
+        lo = fmin < flo[act]
         none = np.full(cs.size, -1)
-        self._reduce(out, "window_max", cs, os_, fmax, t0 + tmax, none, 1.0, m)
-        self._reduce(out, "window_min", cs, os_, fmin, t0 + tmin, none, -1.0, m)
+        if hi.any():
+            self._reduce(out, "window_max", cs[hi], os_[hi], fmax[hi], (t0 + tmax)[hi],
+                         none[hi], 1.0, m)
+        if lo.any():
+            self._reduce(out, "window_min", cs[lo], os_[lo], fmin[lo], (t0 + tmin)[lo],
+                         none[lo], -1.0, m)
 
 
 def type_feature(f, rows):
@@ -550,9 +567,9 @@ def _moment_bound(mod, s0, delta, R):
 
 
 def _poly_bound(mom, az):
-    """Σ_k |z|^k/k! · mom[k] + mom[-1]·|z|^(K+1) e^{|z|}/(K+1)! for |z| (Nc, p)."""
-    out = np.zeros(az.shape)
-    term = np.ones(az.shape)
+    """Σ_k |z|^k/k! · mom[k] + mom[-1]·|z|^(K+1) e^{|z|}/(K+1)! for |z| (any shape)."""
+    out = np.zeros(np.shape(az))
+    term = np.ones(np.shape(az))
     for k in range(_K + 1):
         out += term * mom[k]
         term = term * az / (k + 1)
