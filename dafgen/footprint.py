@@ -131,8 +131,11 @@ class MovingAverage:
         return self._integral(xi - c / 2, xi + c / 2) / c
 
     def shape(self, eta):
-        """r̄ at η (the averaged shape in its own coordinate), real array."""
-        return self._rbar_xi(self._xi(eta))
+        """r̄ at η (the averaged shape in its own coordinate), real array; exactly 0 for
+        η ≤ 0 and END_LEVEL for η ≥ 1 (the window wholly before / after the shape)."""
+        eta = np.asarray(eta, dtype=float)
+        r = self._rbar_xi(self._xi(eta))
+        return np.where(eta >= 1.0, self.END_LEVEL, np.where(eta <= 0.0, 0.0, r))
 
     def slope(self, eta):
         """dr̄/dη = (1 + c)(r̃_ext(ξ + c/2) − r̃_ext(ξ − c/2))/c (continuous)."""

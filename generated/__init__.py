@@ -2,7 +2,8 @@
 # Do not edit: change the shape file and run `dafgen generate`.
 """Generated DAF library: one module per shape, each with ``phi``, ``shape``, ``slope``.
 
-Shapes: circular_arc, cosine, gaussian, half_sine, poly2, poly4, sin4, trapezoid, triangle.
+Shapes: circular_arc, cosine, gaussian, half_sine, poly2, poly4, ramp, settlement, sin4,
+trapezoid, triangle.
 
 ``dafgen generate`` writes the package whole and switches it in at once; ``MANIFEST`` holds
 the SHA-256 (first 32 hex digits) of every module, and importing the package checks it, so a
@@ -19,21 +20,25 @@ SHAPES = (
     "half_sine",
     "poly2",
     "poly4",
+    "ramp",
+    "settlement",
     "sin4",
     "trapezoid",
     "triangle",
 )
 
 MANIFEST = {
-    "circular_arc.py": "160a19bd3128bb73accc264fd825f703",
-    "cosine.py": "cd0a3e6573a15ccf71e1b5504fae1c47",
-    "gaussian.py": "d38f36798d848b9435ea017a451f4745",
-    "half_sine.py": "cd859e405e5566bed3bd023f4a05bc47",
-    "poly2.py": "375dd762a5439406ed5a881a1114229c",
-    "poly4.py": "cc0f310638b9defebb1ee65b89073244",
-    "sin4.py": "54005d42559bfdc87356c87f99d29eff",
-    "trapezoid.py": "3f960fbf738f1941821f0cd54b4a7115",
-    "triangle.py": "ba8cdd89ec09b1284041a190928b7994",
+    "circular_arc.py": "10a9421e7886feeaa5bf29a4ce138d94",
+    "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
+    "gaussian.py": "b677a168374d0cf9f0c408a1cd5db711",
+    "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",
+    "poly2.py": "c1fa995f0bb6ab4c5a0d35ff51de03bb",
+    "poly4.py": "11a4f286d640c8fd3a55d79797d59bb8",
+    "ramp.py": "64e39cbf601ade76993de9f8c9792032",
+    "settlement.py": "d8134fefdcb03b2d23535b98e8cfbdbd",
+    "sin4.py": "19977d95c85179d0733ce6d9593088ad",
+    "trapezoid.py": "5cd88cfa77f7d88c640d23c8d0066bc8",
+    "triangle.py": "2aa57ecc0b91a466403b610946869c77",
 }
 
 __all__ = list(SHAPES)

@@ -24,7 +24,7 @@ be a number or an array of int, float or complex numbers, s a number or an array
 or float numbers; None, strings, bool, object and masked arrays raise TypeError naming
 the argument and what it got. NaN gamma gives NaN. Infinite gamma gives the limit where
 one exists: |gamma| -> inf with Re(gamma) < +inf (gamma = -inf, +-inf*1j, ...) gives
--r(s) (-r(1) = 0 for phi); Re(gamma) = +inf with a finite Im(gamma) gives infinities in
+-r(s) (-r(1) = -END_LEVEL for phi); Re(gamma) = +inf with a finite Im(gamma) gives infinities in
 the direction _SIGN0 * exp(1j*Im(gamma)*s) (_SIGN0 = 1.0, the sign of r just after its
 first non-zero point _NZ0; 0 for s <= _NZ0); Re(gamma) = +inf with an infinite Im(gamma)
 gives NaN (no limit).
@@ -93,7 +93,7 @@ BRANCHES = (
 )
 FUNCTIONS = ("phi", "phi_partial")
 BREAKPOINTS = (0.0, 1.0,)   # xi where the slope may jump, ends included
-END_LEVEL = 0.0   # r(1)
+END_LEVEL = 0.0   # r(1), the level after the feature (0: back to the start)
 _SIGN0 = 1.0   # sign of r just after its first non-zero point (Re gamma -> +inf)
 _NZ0 = 0.0   # that point: Phi(gamma, s) = 0 for s <= _NZ0
 _BLOCK = 65536   # values per block of the array path

@@ -20,7 +20,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data" / "phi_partial_refs.json"
 SHAPES = ["cosine", "half_sine", "poly2", "poly4", "sin4", "trapezoid", "triangle",
-          "circular_arc", "gaussian"]
+          "circular_arc", "gaussian", "ramp", "settlement"]
 
 
 def stress_pairs(removable, breakpoints, seed=0, n=48):

@@ -24,7 +24,7 @@ from dafgen.simulation import simulate
 
 EPS = np.finfo(float).eps
 SHAPES = ["cosine", "half_sine", "trapezoid", "triangle", "sin4", "poly4", "gaussian",
-          "circular_arc"]
+          "circular_arc", "ramp", "settlement"]
 
 
 def _rbar_mp(mod, c, xi):
@@ -48,6 +48,9 @@ def test_moving_average_against_mpmath(name, c):
     got = ma.shape(eta)
     mp.mp.dps = 20
     ref = np.array([float(_rbar_mp(mod, c, -c / 2 + e * (1 + c))) for e in eta])
+    # η = 1 exactly: the window lies wholly after the shape, r̄ = END_LEVEL (the float
+    # window above rounds its ends: E·(b − a)/c is off by ~ε/c there)
+    ref[eta == 1.0] = mod.END_LEVEL
     assert np.max(np.abs(got - ref)) <= 4 * EPS, np.max(np.abs(got - ref))
     assert ma.shape(0.0) == 0.0 and abs(ma.shape(1.0) - mod.END_LEVEL) <= 4 * EPS
     # the slope is the exact derivative of r̄ (central differences of the mpmath r̄)
@@ -90,7 +93,7 @@ def test_phi_partial_of_the_average_against_nested_mpmath(name):
        st.floats(1e-3, 50.0), st.floats(np.pi / 2, 1.5 * np.pi))
 def test_end_of_partial_is_phi_and_the_sinh_factor(name, c, r, angle):
     """Φ̄(γ', 1) = Φ̄(γ'), and after the passage each harmonic is the point contact's times
-    e^{γc/2} sinh(γc/2)/(γc/2) (γ = γ'/(1 + c)), Φ̄(γ', 0) = 0."""
+    e^{γc/2} sinh(γc/2)/(γc/2) (γ = γ'/(1 + c)): Φ̄ + E = (Φ + E)·that, Φ̄(γ', 0) = 0."""
     mod = daf(name)
     ma = MovingAverage(mod, c)
     g1 = r * np.exp(1j * angle)
@@ -98,7 +101,8 @@ def test_end_of_partial_is_phi_and_the_sinh_factor(name, c, r, angle):
     end = complex(ma.phi_partial(g1, 1.0))
     full = complex(ma.phi(g1))
     w = g * c / 2
-    sinh_form = complex(mod.phi(g)) * np.exp(w) * np.sinh(w) / w
+    E = mod.END_LEVEL   # Φ + E is what the filter multiplies (E = 0 for a pothole)
+    sinh_form = (complex(mod.phi(g)) + E) * np.exp(w) * np.sinh(w) / w - E
     assert abs(end - full) <= 1e-13 * max(1.0, abs(full)) * (1 + 1 / abs(g))
     assert abs(full - sinh_form) <= 1e-13 * max(1.0, abs(full))
     assert ma.phi_partial(g1, 0.0) == 0

@@ -79,11 +79,11 @@ def test_failing_shape_leaves_output_untouched(tmp_path):
     out = tmp_path / "pkg"
     assert generate(shapes, out, log=lambda m: None) == 0
     before = _snapshot(out)
-    (shapes / "ramp_b.py").write_text(SHAPE.format(doc="Broken.", expr="xi"))
+    (shapes / "ramp_b.py").write_text(SHAPE.format(doc="Broken.", expr="1 + xi"))
     (shapes / "zz_new.py").write_text(SHAPE.format(doc="New.", expr="sin(pi*xi)**2"))
     messages = []
     assert generate(shapes, out, log=messages.append) == 2
-    assert any("ramp_b.py" in m and "r(1) must be 0" in m for m in messages)
+    assert any("ramp_b.py" in m and "r(0) must be 0" in m for m in messages)
     assert _snapshot(out) == before
     assert not list(out.glob(".*.tmp"))
 
@@ -332,3 +332,79 @@ def test_cache_version_covers_every_generator_module():
     from dafgen.codegen.generate import GENERATOR_MODULES
 
     assert loaded <= set(GENERATOR_MODULES), loaded - set(GENERATOR_MODULES)
+
+
+def _phi_quad(expr, g, dps=40):
+    """γ∫₀¹ e^{γ(1−ξ)} r(ξ) dξ by mpmath quadrature of the source expression (independent of
+    the generator), split into phase ≤ 3 sub-intervals; (Φ, κ = |γΦ′/Φ|)."""
+    f = sympy.lambdify(xi, expr, "mpmath")
+    with mpmath.workdps(dps):
+        z = mpmath.mpc(g)
+        n = max(1, int(abs(z) / 3))
+        pts = mpmath.linspace(0, 1, n + 1)
+        i0 = mpmath.quad(lambda t: mpmath.exp(z * (1 - t)) * f(t), pts)
+        i1 = mpmath.quad(lambda t: (1 - t) * mpmath.exp(z * (1 - t)) * f(t), pts)
+        phi = z * i0
+        dphi = i0 + z * i1
+        return complex(phi), float(abs(z * dphi / phi))
+
+
+def _import_generated(tmp_path, pkg, name):
+    sys.path.insert(0, str(tmp_path))
+    try:
+        return importlib.import_module(f"{pkg}.{name}")
+    finally:
+        sys.path.remove(str(tmp_path))
+
+
+@pytest.mark.slow
+def test_degree_seven_polynomial_generates_and_meets_the_bar(tmp_path):
+    """A sum of five polynomial bumps (degree 7): its range needs roots of a degree-6
+    derivative (numeric, 30 digits), and its closed form's 35-digit rational coefficients
+    must stay exact (sympy's nsimplify once replaced one by a nearby power product, a
+    1e-27 error that the series about 0 exposed at |γ| = 1e-3: 1.1e15 × the bar, refused).
+    Checked against mpmath quadrature of the source expression."""
+    expr = ("xi*(1-xi)*(3*xi**2+5*xi+7)/11 + xi**3*(1-xi)**2/13 + xi**2*(1-xi)**3/17"
+            " + xi*(1-xi)**4/19 + xi**4*(1-xi)/23")
+    shapes = _shapes(tmp_path, poly7=expr)
+    log = []
+    assert generate(shapes, tmp_path / "p7_pkg", log=log.append) == 0
+    assert any("normalized numerically" in m for m in log)
+    mod = _import_generated(tmp_path, "p7_pkg", "poly7")
+    src = sympy.sympify(expr, locals={"xi": xi})
+    scale = 1 / float(mod.shape(np.linspace(0, 1, 20001)).max())   # range → 1
+    rng = np.random.default_rng(11)
+    z = 10 ** rng.uniform(-6, 2.3, 160) * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 160))
+    worst = 0.0
+    for g, got in zip(z, mod.phi(z)):
+        ref, kappa = _phi_quad(src, g)
+        ref = ref / scale
+        err = abs(got - ref) / abs(ref) / (max(1.0, kappa) * EPS)
+        worst = max(worst, err)
+    # the shape's own peak-to-peak is found to 30 digits; the sampled max above to ~1e-9
+    assert worst <= 8 + 1e-9 / EPS, worst
+    ref_rel = [abs(got - _phi_quad(src, g)[0] / scale) / abs(got) for g, got in
+               zip(z[:20], mod.phi(z[:20]))]
+    assert max(ref_rel) < 1e-8
+
+
+@pytest.mark.slow
+def test_user_steps_through_the_fallback_routes(tmp_path):
+    """Shapes that end at another level and have no elementary closed form: √ξ (algebraic
+    start; Gauss–Jacobi and end rays with α₁ = 0) and log(1 + ξ)/log 2. END_LEVEL = 1, and
+    Φ, Φ(γ, 1) against mpmath quadrature of the source expression."""
+    shapes = _shapes(tmp_path, sqrt_ramp="sqrt(xi)")
+    (shapes / "log_ramp.py").write_text('"""Log ramp."""\n\nfrom sympy import log\n\n'
+                                        "from dafgen import xi\n\nr = log(1 + xi) / log(2)\n")
+    assert generate(shapes, tmp_path / "st_pkg", log=lambda m: None) == 0
+    for name, expr in (("sqrt_ramp", sympy.sqrt(xi)), ("log_ramp", sympy.log(1 + xi) /
+                                                       sympy.log(2))):
+        mod = _import_generated(tmp_path, "st_pkg", name)
+        assert mod.END_LEVEL == 1.0 and mod.shape(2.0) == 1.0
+        rng = np.random.default_rng(5)
+        z = 10 ** rng.uniform(-4, 2.5, 60) * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 60))
+        for g, got, gp in zip(z, mod.phi(z), mod.phi_partial(z, 1.0)):
+            ref, kappa = _phi_quad(expr, g)
+            err = abs(got - ref) / abs(ref) / (max(1.0, kappa) * EPS)
+            assert err <= 8, (name, g, got, ref, err)
+            assert abs(gp - got) <= 8 * max(1.0, kappa) * EPS * abs(ref)

@@ -23,7 +23,8 @@ from dafgen.codegen.validate import validate
 
 EPS = 2.220446049250313e-16
 BAR = 8.0
-ELEMENTARY = ["cosine", "half_sine", "poly2", "poly4", "triangle", "trapezoid", "sin4"]
+ELEMENTARY = ["cosine", "half_sine", "poly2", "poly4", "triangle", "trapezoid", "sin4", "ramp",
+              "settlement"]
 
 
 def _radii(mod):
@@ -174,9 +175,11 @@ def test_shape_and_slope(name):
     mod = daf(name)
     x = np.linspace(-0.5, 1.5, 4001)
     r = mod.shape(x)
-    assert np.all(r[(x < 0) | (x > 1)] == 0)
+    # 0 before the shape, END_LEVEL after it (0 for a pothole, 1 for ramp and settlement)
+    assert np.all(r[x < 0] == 0) and np.all(r[x > 1] == mod.END_LEVEL)
+    assert mod.END_LEVEL == (1.0 if name in ("ramp", "settlement") else 0.0)
     assert abs(r.max() - r.min() - 1) < 1e-6
-    assert mod.shape(0.0) == 0 and abs(mod.shape(1.0)) < 1e-15
+    assert mod.shape(0.0) == 0 and abs(mod.shape(1.0) - mod.END_LEVEL) < 1e-15
     inside = (x > 0.001) & (x < 0.999)
     h = 1e-6
     fd = (mod.shape(x[inside] + h) - mod.shape(x[inside] - h)) / (2 * h)
@@ -246,12 +249,13 @@ def test_odd_inputs_are_type_errors(name):
 @pytest.mark.parametrize("name", ALL)
 def test_infinite_and_nan_gamma(name):
     mod = daf(name)
-    # |γ| → ∞ with Re γ bounded above: Φ → −r̃(1) = 0, Φ(γ, s) → −r̃(s).
+    # |γ| → ∞ with Re γ bounded above: Φ → −r̃(1) = −END_LEVEL, Φ(γ, s) → −r̃(s).
     left = [complex(-INF, 0), complex(-INF, 5.0), complex(0, INF), complex(0, -INF),
             complex(-3, INF), complex(-INF, -INF), complex(2.0, INF)]
     out = mod.phi(np.array(left))
-    assert np.all(out == 0), out
-    assert mod.phi(-INF) == 0 and mod.phi(complex(0, INF)) == 0
+    E = mod.END_LEVEL
+    assert np.all(out == -E), out
+    assert mod.phi(-INF) == -E and mod.phi(complex(0, INF)) == -E
     for s in (0.0, 1e-3, 0.3, 0.5, 0.77, 1.0):
         want = -_r_exact(name, s)
         got = mod.phi_partial(np.array(left), s)

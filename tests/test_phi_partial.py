@@ -116,7 +116,9 @@ def test_constants(name):
     expected = sorted({float(p.lo) for p in valid.pieces} | {1.0})
     assert mod.BREAKPOINTS == tuple(expected)
     assert mod.BREAKPOINTS[0] == 0.0 and mod.BREAKPOINTS[-1] == 1.0
-    assert mod.END_LEVEL == 0.0 and abs(float(mod.shape(1.0))) <= 1e-15
+    # END_LEVEL = r̃(1) of the validated (normalized) shape: 0 for a pothole
+    end = float(valid.end_level)
+    assert mod.END_LEVEL == end and abs(float(mod.shape(1.0)) - end) <= 1e-15
     assert mod.FUNCTIONS == ("phi", "phi_partial")
 
 

@@ -37,7 +37,6 @@ PLAIN = '"""A test shape."""\n\nfrom dafgen import xi\nfrom sympy import sin, pi
     (PLAIN + "r = sqrt(xi - 1/2) * xi * (1 - xi)\n", "not real on [0, 1]"),
     (PLAIN + "r = Piecewise((xi, xi < 0.5), (1.2 - xi, True))\n", "jumps by"),
     (PLAIN + "r = xi * (1 - xi) / (xi - 1/3)\n", "not finite"),
-    (PLAIN + "r = xi\n", "r(1) must be 0"),
     (PLAIN + "r = 1 - xi\n", "r(0) must be 0"),
     (PLAIN + "r = 0 * xi\n", "constant"),
     (PLAIN + "r = xi * (1 - xi)\nr = xi\n", "assigned twice"),
@@ -83,13 +82,13 @@ def test_bump_and_two_sided_shapes_are_normalized_peak_to_peak():
 def test_cli_exit_status_and_one_line_error(tmp_path):
     shapes = tmp_path / "shapes"
     shapes.mkdir()
-    _write(shapes, PLAIN + "r = xi\n", "ramp")
+    _write(shapes, PLAIN + "r = 1 - xi\n", "ramp")
     out = subprocess.run([sys.executable, "-m", "dafgen.cli", "generate", "--shapes",
                           str(shapes), "--out", str(tmp_path / "pkg")],
                          capture_output=True, text=True)
     assert out.returncode == 2
     error_lines = [line for line in out.stderr.splitlines() if line.startswith("error:")]
-    assert len(error_lines) == 1 and "ramp.py" in error_lines[0] and "r(1) must be 0" in \
+    assert len(error_lines) == 1 and "ramp.py" in error_lines[0] and "r(0) must be 0" in \
         error_lines[0]
     assert out.stderr.strip() == error_lines[0]       # one line on stderr, no traceback
     assert not (tmp_path / "pkg").exists()

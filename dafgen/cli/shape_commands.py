@@ -158,8 +158,9 @@ def register(sub):
                     "expression starting with '-' is fine: dafgen new neg '-xi*(xi-1)*4'.")
     n.add_argument("name", help="shape name: lower case letters, digits and underscores, "
                                 "starting with a letter, at most 28 (the file is NAME.py)")
-    n.add_argument("expr", help="expression in xi on 0 <= xi <= 1 with r(0) = r(1) = 0, "
-                                "e.g. 'sin(pi*xi)**2'; use ** for powers")
+    n.add_argument("expr", help="expression in xi on 0 <= xi <= 1 with r(0) = 0 (and r(1) = "
+                                "0 for a pothole; r(1) != 0 is a step or ramp), e.g. "
+                                "'sin(pi*xi)**2'; use ** for powers")
     n.add_argument("--description", metavar="TEXT",
                    help="one-line description, the file's docstring (default: "
                         "'User shape NAME.')")

@@ -466,7 +466,12 @@ def _forces_data(args, vehicle, label, res, source=None):
         contacts.append(entry)
     where = ({"shape": args.shape, "depth_m": args.depth, "width_m": args.width}
              if source is None else {"road": source, "footprint_m": args.footprint})
+    if source is None:   # road height after the feature minus before it [m], up positive
+        end_level = -float(args.depth) * float(getattr(res.shape, "END_LEVEL", 0.0))
+    else:
+        end_level = float(getattr(getattr(res, "road", None), "end_level", 0.0))
     return {"vehicle": label, **where, "speed_m_s": args.speed,
+            "end_level_m": end_level,
             "passage_time_s": float(np.ravel(res.passage_time)[0]),
             "event_error": event_error,
             "conventions": {"force": "F = Eq. (2) dynamic contact force, positive when the "
@@ -499,6 +504,10 @@ def _forces_table(d):
                   f"{d['width_m']:g} m, speed {d['speed_m_s']:g} m/s",
                   f"T_p      {d['passage_time_s']:.6g} s (last contact leaves the pothole)"]
         origin = "time     t from the first contact's entry (t = 0); harmonic times after T_p"
+    if d.get("end_level_m"):
+        e = d["end_level_m"]
+        lines.append(f"level    the road ends {abs(e):g} m {'higher' if e > 0 else 'lower'} than "
+                     "it starts; F decays to 0 (the static load) at the new level")
     lines += ["sign     F = Eq. (2) dynamic contact force, positive when the tire UNLOADS; "
               "wheel load = static load - F (positive pressing on the road)", origin,
               "peaks    exact suprema of |F| (analytic, not sampled: `dafgen verify` compares "

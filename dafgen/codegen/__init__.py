@@ -3,7 +3,7 @@
 Stages, in data-flow order (each a module of this package):
 
 1. ``shape_file`` reads ``shapes/NAME.py`` (an AST whitelist, ``safe_expr``; nothing executed);
-2. ``validate`` checks the rules (only ξ, real, continuous, r(0) = r(1) = 0 …) and
+2. ``validate`` checks the rules (only ξ, real, continuous, r(0) = 0 …; r(1) is END_LEVEL) and
    ``pieces`` splits Piecewise/Abs/Min/Max shapes at their breakpoints;
 3. ``derive`` integrates Eq. (13) in closed form, Φ = Σ e^{cγ} N_c(γ)/Q(γ); ``moments``
    gives the raised-precision moments of r̃; ``series`` the disks about the removable

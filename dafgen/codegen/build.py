@@ -179,6 +179,7 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
         ring_lo=number(max(ring_lo, 0.0) ** 2),
         ring_hi=number(ring_hi**2),
         pieces=_pieces_code(valid.pieces),
+        end_level=number(float(sympy.N(valid.end_level, 30))),
         pp=pp,
     )
     return code

@@ -78,7 +78,13 @@ def _real_poly(expr):
     poly = sympy.Poly(sympy.expand(expr), gamma)
     coeffs = []
     for c in poly.all_coeffs():
-        c = sympy.nsimplify(sympy.expand_complex(sympy.simplify(c)), [sympy.pi])
+        c = sympy.expand_complex(sympy.simplify(c))
+        if c.has(sympy.Float):
+            # floats from the shape file become exact numbers; an exact coefficient is never
+            # passed to nsimplify, which may replace a many-digit rational by a nearby
+            # "simpler" number (a degree-7 polynomial's 35-digit coefficient became a
+            # product of fractional powers of primes and π, off by 1e-27)
+            c = sympy.nsimplify(c, [sympy.pi])
         if sympy.simplify(sympy.im(c)) != 0:
             raise NotElementary(f"closed form has a non-real coefficient {c}")
         coeffs.append(sympy.simplify(sympy.re(c)))

@@ -3,8 +3,10 @@
 Every rule failure raises :class:`~dafgen.codegen.safe_expr.ShapeError` with a one-line message
 that names the source and the rule. The rules: only the symbol ``xi``; real and finite
 on [0, 1]; continuous (no jumps at breakpoints, no poles inside pieces);
-r(0) = r(1) = 0; not constant. A shape whose range (max − min on [0, 1]) is not 1 is
-divided by its range, as the paper's depth is the peak-to-peak depth.
+r(0) = 0; not constant. r(1) may be non-zero: a step, ramp or settlement that ends at
+another level (r̃ = r(1) after the feature, recorded as ``end_level`` and written to the
+module's END_LEVEL). A shape whose range (max − min on [0, 1]) is not 1 is divided by its
+range, as the paper's depth is the peak-to-peak depth.
 """
 
 from dataclasses import dataclass, field
@@ -30,6 +32,7 @@ class ValidShape:
     pieces: list
     scale: sympy.Expr = sympy.Integer(1)
     notes: list = field(default_factory=list)
+    end_level: sympy.Expr = sympy.Integer(0)   # r(1) after normalization (0: a pothole)
 
 
 def _value(expr, point):
@@ -92,7 +95,9 @@ def _range(pieces):
     hi = values[max(range(len(values)), key=lambda i: numeric[i])]
     lo = values[min(range(len(values)), key=lambda i: numeric[i])]
     if exact:
-        return sympy.nsimplify(sympy.simplify(hi - lo)), True
+        scale = sympy.nsimplify(sympy.simplify(hi - lo))
+        if not scale.has(sympy.RootOf):   # a root of a quintic or higher stays numeric
+            return scale, True
     # A 30-digit rational keeps every later step in exact arithmetic.
     return sympy.Rational(str(sympy.N(hi - lo, _DPS))), False
 
@@ -129,11 +134,15 @@ def _validate(expr, where):
         if abs(jump) > _TOL:
             raise ShapeError(f"{where}: r is not continuous on [0, 1]: it jumps by "
                              f"{sympy.N(jump, 6)} at xi = {right.lo}")
-    for end, piece in ((0, pieces[0]), (1, pieces[-1])):
-        val = _value(piece.expr, end)
-        if abs(val) > _TOL:
-            raise ShapeError(f"{where}: r({end}) must be 0 (a pothole starts and ends at road "
-                             f"level), but r({end}) = {sympy.N(val, 6)}")
+    val = _value(pieces[0].expr, 0)
+    if abs(val) > _TOL:
+        raise ShapeError(f"{where}: r(0) must be 0 (a feature starts at road level; it may "
+                         f"end at another), but r(0) = {sympy.N(val, 6)}")
+    end = sympy.nsimplify(sympy.simplify(pieces[-1].expr.subs(xi, 1)))
+    if abs(_value(end, 0)) <= _TOL:
+        end = sympy.Integer(0)
+    elif not end.is_number or not end.is_real:
+        raise ShapeError(f"{where}: r(1) must be a real number, got {end}")
     scale, exact = _range(pieces)
     if abs(_value(scale, 0)) <= _TOL:
         raise ShapeError(f"{where}: r is constant (zero) on [0, 1]; a pothole needs a "
@@ -145,6 +154,10 @@ def _validate(expr, where):
                      f"{kind} to peak-to-peak 1")
         expr = expr / scale
         pieces = [Piece(p.lo, p.hi, sympy.expand(p.expr / scale)) for p in pieces]
+        end = end / scale
     else:
         scale = sympy.Integer(1)
-    return ValidShape(expr=expr, pieces=pieces, scale=scale, notes=notes)
+    if end != 0:
+        notes.append(f"r(1) = {sympy.N(end, 12)}: the feature ends at another level (a step, "
+                     "ramp or settlement); END_LEVEL records it")
+    return ValidShape(expr=expr, pieces=pieces, scale=scale, notes=notes, end_level=end)
