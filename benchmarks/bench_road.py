@@ -19,8 +19,12 @@ walk heights, fixed seed):
    4b. the same profile resampled at unequal spacing (2000 samples, spacing 15–35 mm):
    every step length distinct, the march's slow path (``--event-speeds``/50 speeds);
 5. a Road of 10 library features (cosine, half-sine, triangle, trapezoid, poly4 in turn,
-   depths 1–3 cm, widths 0.3–1.2 m, 8 m apart) for ``--road-speeds`` speeds, seconds per
-   speed extrapolated to 1e4 speeds (the issue's target is ≤ 1 s for 1e4 speeds).
+   depths 1–3 cm, widths 0.3–1.2 m, 8 m apart) for ``--road-speeds`` speeds (default 1e4,
+   the issue's target is ≤ 1 s), event_peak with the loads, wall and CPU seconds, by the
+   road march (``dafgen.road_event.RoadEvent``, what ``traverse`` uses for a road of library
+   features at many speeds); against the general engine (``engine="general"``) on
+   ``--road-general-speeds`` (1000) of those speeds in the same run (seconds per speed, the
+   ratio, the largest relative difference of event_peak, max_load, min_load).
 
 Run: ``python benchmarks/bench_road.py [--speeds N] [--event-speeds N] [--general-speeds N]``.
 """
@@ -65,7 +69,12 @@ def main():
     ap.add_argument("--speeds", type=int, default=10_000)
     ap.add_argument("--event-speeds", type=int, default=10_000)
     ap.add_argument("--general-speeds", type=int, default=10)
-    ap.add_argument("--road-speeds", type=int, default=50)
+    ap.add_argument("--road-speeds", type=int, default=10_000)
+    ap.add_argument("--road-general-speeds", type=int, default=1000,
+                    help="part 5: speeds for the general engine (per-speed cost falls with "
+                         "the batch size, so the comparison needs a large batch)")
+    ap.add_argument("--parts", default="12345",
+                    help="which parts to run (digits 1–5; 4 includes 4b)")
     args = ap.parse_args()
     hc = models.half_car()
     rng = np.random.default_rng(20261214)
@@ -78,6 +87,22 @@ def main():
     print(f"profile: {len(prof)} samples, {prof.width:g} m; half-car, {lam.size} modes; "
           f"{g.size} values of γ")
 
+    if "1" in args.parts:
+        part1(prof, g)
+    if "2" in args.parts:
+        n_nodes = min(g.shape[0], 400)
+        t_nodes = best_of(lambda: prof.phi_nodes(g[:n_nodes]), repeat=2) * (g.shape[0]
+                                                                           / n_nodes)
+        print(f"2. phi_nodes (all {len(prof)} samples): {t_nodes:.3f} s for all γ "
+              f"(measured on {n_nodes} speeds, extrapolated)")
+    ve = np.linspace(5.0, 35.0, args.event_speeds)
+    if "3" in args.parts or "4" in args.parts:
+        part34(args, hc, prof, ve)
+    if "5" in args.parts:
+        part5(args, hc)
+
+
+def part1(prof, g):
     t_phi = best_of(lambda: prof.phi(g))
     big = g.ravel()[:max(1, 4_000_000 // len(prof))]
     t_exp1 = best_of(lambda: np.exp(g))
@@ -85,19 +110,19 @@ def main():
         (g.size / big.size)
     print(f"1. phi: {t_phi:.3f} s = {t_phi / t_expN:.3f} × one np.exp per (γ, sample) "
           f"({t_expN:.2f} s, extrapolated), {t_phi / t_exp1:.0f} × one np.exp per γ")
-    n_nodes = min(g.shape[0], 400)
-    t_nodes = best_of(lambda: prof.phi_nodes(g[:n_nodes]), repeat=2) * (g.shape[0] / n_nodes)
-    print(f"2. phi_nodes (all {len(prof)} samples): {t_nodes:.3f} s for all γ "
-          f"(measured on {n_nodes} speeds, extrapolated)")
 
-    ve = np.linspace(5.0, 35.0, args.event_speeds)
+
+def part34(args, hc, prof, ve):
     t_sim = best_of(lambda: simulate(hc, prof, -1.0, prof.width, 15.0, t_after=1.0,
                                      t_event=np.linspace(0, prof.width / 15 + 1.5, 2001)),
                     repeat=1)
-    for label, road, fp, speeds in (("3. event_peak", prof, None, ve),
-                                    ("4. with a 0.25 m footprint", prof, 0.25, ve),
-                                    ("4b. unequal spacing", uneven(prof), None,
-                                     ve[::50])):
+    runs = []
+    if "3" in args.parts:
+        runs.append(("3. event_peak", prof, None, ve))
+    if "4" in args.parts:
+        runs += [("4. with a 0.25 m footprint", prof, 0.25, ve),
+                 ("4b. unequal spacing", uneven(prof), None, ve[::50])]
+    for label, road, fp, speeds in runs:
         vs = speeds
         vgs = vs[np.linspace(0, vs.size - 1, min(args.general_speeds, vs.size)).astype(int)]
         c0, w0 = time.process_time(), time.perf_counter()
@@ -122,15 +147,35 @@ def main():
               f"{per_g / per_f:.0f} × faster, largest relative difference {diff:.1e}"
               + (f"; time integration {t_sim:.2f} s per speed: {t_sim / per_f:.0f} × faster"
                  if fp is None and label.startswith("3") else ""))
+
+
+def part5(args, hc):
     names = ("cosine", "half_sine", "triangle", "trapezoid", "poly4")
     feats = [(4.0 + 8.0 * k, names[k % 5], 0.01 + 0.02 * k / 9, 0.3 + 0.1 * k)
              for k in range(10)]
     road = Road(feats)
     vr = np.linspace(5.0, 35.0, args.road_speeds)
-    t_rd = best_of(lambda: traverse(hc, road, vr).event_peak, repeat=1)
-    per_r = t_rd / vr.size
-    print(f"5. road of 10 library features: {per_r * 1e3:.2f} ms per speed → {per_r * 1e4:.0f} s "
-          f"for 1e4 speeds (target 1 s)")
+    vgr = vr[np.linspace(0, vr.size - 1, min(args.road_general_speeds, vr.size)).astype(int)]
+    _ = traverse(hc, road, vr[:20]).event_peak  # warm-up (imports, first allocations)
+    c0, w0 = time.process_time(), time.perf_counter()
+    rd = traverse(hc, road, vr)
+    ep_r, lo_r = rd.event_peak, rd.lift_off
+    w1, c1 = time.perf_counter(), time.process_time()
+    g0 = time.perf_counter()
+    gen = traverse(hc, road, vgr, engine="general")
+    gp = gen.event_peak
+    per_g = (time.perf_counter() - g0) / vgr.size
+    sel = np.searchsorted(vr, vgr)
+    diff = max(float(np.max(np.abs(gp / ep_r[sel] - 1))),
+               float(np.max(np.abs(gen.max_load / rd.max_load[sel] - 1))),
+               float(np.max(np.abs(gen.min_load - rd.min_load[sel]))
+                     / np.max(np.abs(gen.min_load))))
+    assert np.array_equal(gen.lift_off, lo_r[sel])
+    per_r = (w1 - w0) / vr.size
+    print(f"5. road of 10 library features ({rd.engine} engine): {vr.size} speeds in "
+          f"{w1 - w0:.2f} s wall, {c1 - c0:.2f} s CPU ({per_r * 1e3:.3f} ms per speed; target "
+          f"1 s for 1e4); general engine {per_g * 1e3:.2f} ms per speed ({vgr.size} speeds, "
+          f"same run): {per_g / per_r:.1f} × faster, largest relative difference {diff:.1e}")
 
 
 if __name__ == "__main__":
