@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from test_road import _solve_piecewise  # noqa: E402  (the independent DOP853 reference)
 
 SHAPES = ("cosine", "half_sine", "triangle", "trapezoid", "poly4", "poly2", "sin4",
-          "gaussian")
+          "gaussian", "ramp", "settlement")  # (the last two end at another level)
 KEYS = ("max_force", "min_force", "passage_peak", "event_peak")
 
 
@@ -49,8 +49,9 @@ def _compare(veh, road, v):
 
 @pytest.mark.parametrize("model", ["quarter_car", "half_car", "golden_car"])
 def test_road_march_matches_general_engine_on_random_roads(model):
-    """Random library roads (8 shapes, widths 5 cm–1.5 m, gaps from 0.1 m, so several
-    contacts are on features at once on the half-car) at random speeds: every extreme equal
+    """Random library roads (10 shapes, two of them ending at another level: the level under
+    each contact carried on; widths 5 cm–1.5 m, gaps from 0.1 m, so several contacts are on
+    features at once on the half-car) at random speeds: every extreme equal
     to the general engine to ≤ 1e-9 of max|F| (measured ~1e-13). The quarter-car has tire
     damping (C_int ≠ 0: F jumps at slope jumps; one-sided limits)."""
     veh = getattr(models, model)()
