@@ -233,6 +233,7 @@ class RoadEvent(WholeEvent):
         phi_cur = {}  # (f, i) → (Φ (Nc, p), error bound (Nc, p), max|Φ| (Nc, p))
         bad = np.zeros(Nc, dtype=bool)
         free = []  # (segment, P at its start)
+        seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
         lay = {n: (s0, cnt) for n, s0, cnt in layout}
         self._ctx = dict(cases=cases, v=v, Psi=Psi, slot_seg=slot_seg, slot_j=slot_j,
                          lay=lay)
@@ -312,13 +313,17 @@ class RoadEvent(WholeEvent):
             if np.any(T.C_int != 0):
                 Fc -= v[None, :, None] * (rp @ T.C_int.T)[:, None, :]
             F[sl] = Fc
+            # per segment (while in cache): extremes and the largest curvature margin, so the
+            # candidate search can skip the (segment, case) blocks that cannot hold one
+            d2 = np.abs(Fc[2:] - 2.0 * Fc[1:-1] + Fc[:-2])
+            seg_stats.append((s0, cnt, Fc.max(axis=0), Fc.min(axis=0), 0.5 * d2.max(axis=0)))
             # exits at the segment's end: into the exact past part
             for fi, i, x_exit in sg["exits"]:
                 f = self.features[fi]
                 lag = np.maximum(sg["Xb"] - x_exit, 0.0) / v
                 P = P + f["amp_after"][i][cases] * np.exp(lag[:, None] * lam)
         self._ctx.update(first=first, last=last, F=F)
-        self._search(cases, F, first, last, h, out)
+        self._search(cases, F, first, last, h, out, seg_stats)
         self._free(cases, free, out)
         del self._ctx
         return np.flatnonzero(bad)
@@ -414,13 +419,13 @@ class RoadEvent(WholeEvent):
         return (F, dF) if deriv else F
 
     # ------------------------------------------------------------------ the search
-    def _search(self, cases, F, first, last, h, out):
-        """Candidates and their refinement (as WholeEvent._on_segments), rectangular:
-        F (S, Nc, m) at the on-segments' samples."""
+    def _search(self, cases, F, first, last, h, out, seg_stats):
+        """Candidates and their refinement (as WholeEvent._on_segments): F (S, Nc, m) at the
+        on-segments' samples; ``seg_stats`` per on-segment (first slot, count, max and min
+        of F, the largest curvature margin) (Nc, m)."""
         ctx = self._ctx
         S, Nc, m = F.shape
         v = ctx["v"]
-        X = self._X
         seg_on = np.array([sg["on"] for sg in self._segs])
         Xa = np.array([sg["Xa"] for sg in self._segs])
         Xb = np.array([sg["Xb"] for sg in self._segs])
@@ -428,29 +433,37 @@ class RoadEvent(WholeEvent):
         cnt = np.array([ctx["lay"][n][1] for n in sseg])
         Xs = Xa[sseg] + (Xb[sseg] - Xa[sseg]) * sj / (cnt - 1)  # (S,) sample positions
         Xs = np.where(sj == cnt - 1, Xb[sseg], Xs)
-        del X
-        prevF = np.empty_like(F)
-        prevF[1:] = F[:-1]
-        prevF[0] = F[0]
-        nxtF = np.empty_like(F)
-        nxtF[:-1] = F[1:]
-        nxtF[-1] = F[-1]
-        fl = (first | last)[:, None, None]
-        d2 = np.where(fl, 0.0, np.abs(nxtF - 2 * F + prevF))
-        marg = d2.copy()
-        marg[1:] = np.maximum(marg[1:], d2[:-1])
-        marg[:-1] = np.maximum(marg[:-1], d2[1:])
-        marg *= 0.5
         found = []
         for sign in (1.0, -1.0):
-            A = sign * F
-            loc = (first[:, None, None] | (A >= sign * prevF)) & \
-                (last[:, None, None] | (A >= sign * nxtF))
-            best = np.max(A, axis=0)  # (Nc, m)
-            thr = best[None] - marg - 1e-12 * np.abs(best)[None]
-            rr, cc, oo = np.nonzero(loc & (A >= thr))
-            found.append((sign, rr, cc, oo))
-        del prevF, nxtF, d2, marg
+            # the case's best sample of sign·F over every on-segment
+            best = np.max([sign * (mx if sign > 0 else mn) for _, _, mx, mn, _ in seg_stats],
+                          axis=0)  # (Nc, m)
+            floor = best - 1e-12 * np.abs(best)
+            rr_, cc_, oo_ = [], [], []
+            for s0, n_, mx, mn, mg in seg_stats:
+                # a candidate is a sampled local maximum of sign·F within its margin of the
+                # best (margin ≤ the segment's largest): blocks whose extreme cannot reach it
+                # have none (the same candidates as a search of every sample)
+                ext = mx if sign > 0 else -mn
+                cs = np.flatnonzero(np.any(ext + mg >= floor, axis=1))
+                if cs.size == 0:
+                    continue
+                A = sign * F[s0:s0 + n_][:, cs, :]  # (n, k, m)
+                loc = np.ones(A.shape, dtype=bool)
+                loc[1:] &= A[1:] >= A[:-1]
+                loc[:-1] &= A[:-1] >= A[1:]
+                d2 = np.zeros(A.shape)
+                d2[1:-1] = np.abs(A[2:] - 2.0 * A[1:-1] + A[:-2])
+                marg = d2.copy()
+                marg[1:] = np.maximum(marg[1:], d2[:-1])
+                marg[:-1] = np.maximum(marg[:-1], d2[1:])
+                marg *= 0.5
+                rr, kk, oo = np.nonzero(loc & (A >= floor[cs][None] - marg))
+                rr_.append(s0 + rr)
+                cc_.append(cs[kk])
+                oo_.append(oo)
+            cat = (lambda x: np.concatenate(x) if x else np.zeros(0, dtype=int))  # noqa: E731
+            found.append((sign, cat(rr_), cat(cc_), cat(oo_)))
 
         def t_of(r, c):
             return Xs[r] / v[c]
