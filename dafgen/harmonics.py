@@ -125,6 +125,10 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
     curv_all = absc * mag ** 2
     cand_r, cand_t, cand_h, cand_s, cand_v = [], [], [], [], []
     h_end = np.zeros(n)  # step of the block that holds tau_max (0: the row stopped before)
+    # the sampled value just before tau_max and that block's margin: together with F(tau_max)
+    # they bound a maximum between the last sample and the end (the end candidate below)
+    last_F = np.full(n, np.nan)
+    last_m = np.full(n, np.inf)
     while active.size:
         # leave out the fastest modes whose envelope is negligible on every active row
         while first < p - 1:
@@ -184,6 +188,12 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
             cand_h.append(np.full(ii.size, h))
             cand_s.append(np.full(ii.size, sign))
             cand_v.append(core[ii, kk] + margin[w[ii]])  # sampled value + margin
+        if masked:
+            endh = np.flatnonzero(tmx[active] <= tau[-2])  # rows whose stretch ends here
+            if endh.size:
+                idx = np.searchsorted(tau, tmx[active[endh]], side="right") - 1
+                last_F[active[endh]] = F[endh, idx]
+                last_m[active[endh]] = margin[endh]
         t0 = tau[-2]
         env = rows_matmul(absc[active], np.exp(alpha * t0))
         o = off[active]
@@ -204,14 +214,17 @@ def _chunk(c, lam, off, tmx, floor_hi, floor_lo):
     fmax[hi_end], tmax[hi_end] = F_end[hi_end], t_end[hi_end]
     fmin[lo_end], tmin[lo_end] = F_end[lo_end], t_end[lo_end]
     # the end τ = tau_max is a candidate too: a maximum between the last sample and the end
-    # is within h/2 of one of them, and Newton from the end looks inside [tau_max − h, tau_max]
+    # is within h/2 of one of them, so within the block's margin of the larger of their
+    # values (the sampled modes' |F''| h²/8 and twice the left-out envelope, as for every
+    # candidate), and Newton from the end looks inside [tau_max − h, tau_max]
     ends = np.flatnonzero(finite_end & (h_end > 0))
     for sign in (1.0, -1.0):
         cand_r.append(ends)
         cand_t.append(t_end[ends])
         cand_h.append(h_end[ends])
         cand_s.append(np.full(ends.size, sign))
-        cand_v.append(np.full(ends.size, np.inf))
+        bound = np.fmax(sign * last_F[ends], sign * F_end[ends]) + last_m[ends]
+        cand_v.append(np.where(np.isfinite(last_F[ends]), bound, np.inf))
     if cand_r:
         rr = np.concatenate(cand_r)
         tt = np.concatenate(cand_t)
