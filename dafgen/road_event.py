@@ -252,8 +252,7 @@ class RoadEvent(WholeEvent):
             slot_j[sl] = np.arange(cnt)
             dt = Lt / (cnt - 1)
             z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
-            E = np.exp(z)
-            W = z[:, :, None] * _GL_W * np.exp(z[:, :, None] * _GL_1X)  # (Nc, p, M)
+            E, W = _gl_weights(z)  # e^{γδ}, (Nc, p, M)
             az_max = np.max(np.abs(z), axis=0)  # (p,)
             # the exact past part at every sample (one multiply per step), into Ψ
             Ps = Psi[sl]
@@ -378,8 +377,8 @@ class RoadEvent(WholeEvent):
             tt = tau[sel]
             vv = v[sel]
             zt = tt[:, None] * lam
-            psi = ctx["Psi"][rows[sel], cols[sel]] * np.exp(zt)
-            W = zt[:, :, None] * _GL_W * np.exp(zt[:, :, None] * _GL_1X)  # (k, p, M)
+            Et, W = _gl_weights(zt)  # (k, p, M)
+            psi = ctx["Psi"][rows[sel], cols[sel]] * Et
             r = np.tile(sg["level"], (sel.size, 1))
             rp = np.zeros((sel.size, m))
             rpp = np.zeros((sel.size, m))
@@ -555,6 +554,24 @@ class RoadEvent(WholeEvent):
         if lo.any():
             self._reduce(out, "window_min", cs[lo], os_[lo], fmin[lo], (t0 + tmin)[lo],
                          none[lo], -1.0, m)
+
+
+_HALF = _GL_X.size // 2
+assert _GL_X.size % 2 == 0 and np.allclose(_GL_X[::-1], _GL_1X, rtol=0, atol=1e-15)
+
+
+def _gl_weights(z):
+    """e^{z} and the march's Gauss–Legendre weights z w_m e^{z(1−x_m)} (z.shape + (M,)),
+    with 1 + M/2 complex exponentials instead of 1 + M: the nodes are symmetric,
+    1 − x_m = x_{M−1−m} (to rounding), so e^{z(1−x_m)} is e^{z x_{M−1−m}} for the upper half
+    and e^{z}/e^{z x_m} for the lower half."""
+    E = np.exp(z)
+    lo = np.exp(z[..., None] * _GL_X[:_HALF])  # e^{z x_m}, m < M/2
+    ex = np.empty(z.shape + (_GL_X.size,), dtype=complex)
+    ex[..., _HALF:] = lo[..., ::-1]  # e^{z(1 − x_m)} = e^{z x_{M−1−m}}, m ≥ M/2
+    np.divide(E[..., None], lo, out=ex[..., :_HALF])  # e^{z(1 − x_m)} = e^z / e^{z x_m}
+    ex *= z[..., None] * _GL_W
+    return E, ex
 
 
 def type_feature(f, rows):
