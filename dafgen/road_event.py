@@ -234,6 +234,7 @@ class RoadEvent(WholeEvent):
         bad = np.zeros(Nc, dtype=bool)
         free = []  # (segment, P at its start)
         seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
+        wcache = {}  # step weights per (step length, count)
         lay = {n: (s0, cnt) for n, s0, cnt in layout}
         self._ctx = dict(cases=cases, v=v, Psi=Psi, slot_seg=slot_seg, slot_j=slot_j,
                          lay=lay)
@@ -250,19 +251,24 @@ class RoadEvent(WholeEvent):
             last[s0 + cnt - 1] = True
             slot_seg[sl] = n
             slot_j[sl] = np.arange(cnt)
-            dt = Lt / (cnt - 1)
-            z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
-            E, W = _gl_weights(z)  # e^{γδ}, (Nc, p, M)
-            az_max = np.max(np.abs(z), axis=0)  # (p,)
+            # step weights per (case, mode): shared by the segments of equal step length
+            # (to 1e-13: the contacts of a vehicle crossing the same piece), rounding-level
+            key = (float(f"{Lx / (cnt - 1):.13e}"), cnt)
+            if key not in wcache:
+                dt = Lt / (cnt - 1)
+                z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
+                E, W = _gl_weights(z)  # e^{γδ}, (Nc, p, M)
+                az_max = np.max(np.abs(z), axis=0)  # (p,)
+                # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: inc = R @ Wr
+                Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
+                wcache[key] = (E, Wr.view(float), az_max)
+            E, Wr, az_max = wcache[key]
             # the exact past part at every sample (one multiply per step), into Ψ
             Ps = Psi[sl]
             Ps[0] = P
             for j in range(1, cnt):
                 np.multiply(Ps[j - 1], E, out=Ps[j])
             P = Ps[-1].copy()
-            # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: increments = R @ Wr
-            Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
-            Wr = Wr.view(float)
             tmp = np.empty((Nc, p), dtype=complex)
             for pr in sg["pairs"]:
                 key = (pr["f"], pr["i"])
