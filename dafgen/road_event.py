@@ -236,8 +236,11 @@ class RoadEvent(WholeEvent):
         seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
         wcache = {}  # step weights per (step length, count)
         lay = {n: (s0, cnt) for n, s0, cnt in layout}
+        cnt_of = np.zeros(len(segs), dtype=int)
+        for n_, _, c_ in layout:
+            cnt_of[n_] = c_
         self._ctx = dict(cases=cases, v=v, Psi=Psi, slot_seg=slot_seg, slot_j=slot_j,
-                         lay=lay)
+                         lay=lay, cnt_of=cnt_of)
         for n, sg in enumerate(segs):
             Lx = sg["Xb"] - sg["Xa"]
             Lt = Lx / v
@@ -362,56 +365,83 @@ class RoadEvent(WholeEvent):
         return r, rp
 
     # ------------------------------------------------------------------ carried values
-    def _carried(self, rows, cols, tau, deriv2=False):
+    def _pair_table(self):
+        """The (segment, pair) entries as arrays (built once): per entry e its segment,
+        feature, contact, s range and piece, a, b; per segment its first entry and count;
+        the level under every contact per segment (nseg, m)."""
+        if getattr(self, "_ptab", None) is None:
+            rows = [(n, q["f"], q["i"], q["sa"], q["sb"], q["lo"], q["hi"], q["a"], q["b"])
+                    for n, sg in enumerate(self._segs) for q in sg["pairs"]]
+            cols = list(zip(*rows)) if rows else [()] * 9
+            names = ("seg", "f", "i", "sa", "sb", "lo", "hi", "a", "b")
+            t = {k: np.array(c, dtype=int if k in ("seg", "f", "i") else float)
+                 for k, c in zip(names, cols)}
+            ns = len(self._segs)
+            t["ne"] = np.bincount(t["seg"], minlength=ns)
+            t["e0"] = np.r_[0, np.cumsum(t["ne"])[:-1]]
+            t["level"] = np.array([sg["level"] for sg in self._segs])
+            self._ptab = t
+        return self._ptab
+
+    def _carried(self, rows, cols, tau):
         """F, F′ (k, m) at τ [s] after the kept samples (slot rows, chunk-local case cols),
-        inside the same segment: Ψ carried by the Gauss–Legendre step of the march."""
+        inside the same segment: Ψ carried by the Gauss–Legendre step of the march
+        (Ψ itself where τ = 0)."""
         T = self.terms
         lam = T.lam
         ctx = self._ctx
-        v = ctx["v"][cols]
+        pt = self._pair_table()
+        vv = ctx["v"][cols]
         k = rows.size
-        m = T.l.size
-        Fo = np.empty((k, m))
-        dFo = np.empty((k, m))
         segn = ctx["slot_seg"][rows]
-        damped = np.any(T.C_int != 0)
-        for n in np.unique(segn):
-            sel = np.flatnonzero(segn == n)
-            sg = self._segs[n]
-            _, cnt = ctx["lay"][n]
-            jj = ctx["slot_j"][rows[sel]]
-            tt = tau[sel]
-            vv = v[sel]
-            zt = tt[:, None] * lam
-            Et, W = _gl_weights(zt)  # (k, p, M)
-            psi = ctx["Psi"][rows[sel], cols[sel]] * Et
-            r = np.tile(sg["level"], (sel.size, 1))
-            rp = np.zeros((sel.size, m))
-            rpp = np.zeros((sel.size, m))
-            for pr in sg["pairs"]:
-                mod = self.features[pr["f"]]["mod"]
-                b = pr["b"]
-                sb = pr["sa"] + (pr["sb"] - pr["sa"]) * jj / (cnt - 1)
-                sb = np.where(jj == cnt - 1, pr["sb"], sb)
-                d = tt * vv / b
-                R = np.asarray(mod.shape(sb[:, None] + d[:, None] * _GL_X), dtype=float)
-                psi += (pr["a"] * T.D[:, pr["i"]]) * np.einsum("km,kpm->kp", R, W)
-                s = np.clip(sb + d, pr["lo"], pr["hi"])
-                r[:, pr["i"]] += pr["a"] * np.asarray(mod.shape(s), dtype=float)
-                s_sl = np.where((s >= pr["hi"]) & (pr["hi"] < 1.0), pr["hi"] - _EDGE, s)
-                rp[:, pr["i"]] += pr["a"] / b * np.asarray(mod.slope(s_sl), dtype=float)
-                if damped:
-                    rpp[:, pr["i"]] += pr["a"] / (b * b) * _second_derivative(
-                        mod, s, pr["lo"], pr["hi"])
-            rdot = rp * vv[:, None]  # dr/dt
-            q = psi - T.D @ sg["level"] + r @ T.d2.T
-            Fo[sel] = (q @ T.G.T).real - r @ T.K_int.T - rdot @ T.C_int.T
-            dq = lam * q + r @ T.d1.T + rdot @ T.d2.T
-            dF = (dq @ T.G.T).real - rdot @ T.K_int.T
+        jj = ctx["slot_j"][rows]
+        cnt = ctx["cnt_of"][segn]
+        damped = bool(np.any(T.C_int != 0))
+        psi = ctx["Psi"][rows, cols]
+        nz = np.flatnonzero(tau != 0.0)
+        if nz.size:
+            Et, W = _gl_weights(tau[nz, None] * lam)  # (k', p, M)
+            psi[nz] *= Et
+            wpos = np.full(k, -1)
+            wpos[nz] = np.arange(nz.size)
+        level = pt["level"][segn]  # (k, m)
+        r = level.copy()
+        rp = np.zeros(r.shape)
+        rpp = np.zeros(r.shape)
+        # every (row, pair of its segment) entry
+        ne = pt["ne"][segn]
+        rep = np.repeat(np.arange(k), ne)
+        e = pt["e0"][segn][rep] + (np.arange(rep.size) - np.repeat(np.cumsum(ne) - ne, ne))
+        ef = pt["f"][e]
+        for fi in np.unique(ef):
+            w = np.flatnonzero(ef == fi)
+            rw, ew = rep[w], e[w]
+            mod = self.features[fi]["mod"]
+            sa, sb_, lo, hi = pt["sa"][ew], pt["sb"][ew], pt["lo"][ew], pt["hi"][ew]
+            a, b, i = pt["a"][ew], pt["b"][ew], pt["i"][ew]
+            jr, cr = jj[rw], cnt[rw]
+            s0 = np.where(jr == cr - 1, sb_, sa + (sb_ - sa) * jr / (cr - 1))
+            d = tau[rw] * vv[rw] / b
+            coef = a[:, None] * T.D[:, i].T  # (k_w, p)
+            mv = wpos[rw] >= 0 if nz.size else np.zeros(rw.size, dtype=bool)
+            if np.any(mv):
+                R = np.asarray(mod.shape(s0[mv, None] + d[mv, None] * _GL_X), dtype=float)
+                inc = np.einsum("km,kpm->kp", R, W[wpos[rw[mv]]])
+                np.add.at(psi, rw[mv], coef[mv] * inc)
+            s = np.clip(s0 + d, lo, hi)
+            np.add.at(r, (rw, i), a * np.asarray(mod.shape(s), dtype=float))
+            s_sl = np.where((s >= hi) & (hi < 1.0), hi - _EDGE, s)
+            np.add.at(rp, (rw, i), a / b * np.asarray(mod.slope(s_sl), dtype=float))
             if damped:
-                dF -= (rpp * (vv * vv)[:, None]) @ T.C_int.T
-            dFo[sel] = dF
-        return Fo, dFo
+                np.add.at(rpp, (rw, i), a / (b * b) * _second_derivative(mod, s, lo, hi))
+        rdot = rp * vv[:, None]  # dr/dt
+        q = psi - level @ T.D.T + r @ T.d2.T
+        F = (q @ T.G.T).real - r @ T.K_int.T - rdot @ T.C_int.T
+        dq = lam * q + r @ T.d1.T + rdot @ T.d2.T
+        dF = (dq @ T.G.T).real - rdot @ T.K_int.T
+        if damped:
+            dF -= (rpp * (vv * vv)[:, None]) @ T.C_int.T
+        return F, dF
 
     def _evaluate(self, c, t, t_ref, deriv=False, phis=None, curv=None):
         ctx = getattr(self, "_ctx", None)
