@@ -193,3 +193,25 @@ def test_start_level_rule_and_end_level_note():
     # r goes 0 → 1/6 at ξ = 1/3 → −1/2 at 1: range 2/3, end level −3/4 after normalization
     assert v.end_level == sympy.Rational(-3, 4)
     assert validate(xi * (1 - xi), "shapes/pothole.py").end_level == 0
+
+
+def test_cli_reports_the_level_change():
+    import json
+    import subprocess
+
+    cmd = [sys.executable, "-m", "dafgen.cli"]
+    out = subprocess.run(cmd + ["shapes"], capture_output=True, text=True, check=True).stdout
+    block = out.split("ramp:")[1].split("\n\n")[0]
+    assert "end level  : r(1) = 1" in block
+    assert "end level" not in out.split("cosine:")[1].split("gaussian:")[0]
+    proc = subprocess.run(cmd + ["forces", "--vehicle", "quarter-car", "--shape", "settlement",
+                                 "--depth", "-0.02", "--width", "2", "--speed", "6", "--json"],
+                          capture_output=True, text=True, check=True)
+    data = json.loads(proc.stdout)
+    assert data["end_level_m"] == 0.02              # a rise: depth < 0, up positive
+    peak = models.quarter_car().pothole("settlement", -0.02, 2.0, 6.0).event_peak
+    assert data["contacts"][0]["event_peak_n"] == pytest.approx(float(peak[0]), rel=1e-12)
+    table = subprocess.run(cmd + ["forces", "--vehicle", "quarter-car", "--shape", "ramp",
+                                  "--depth", "0.01", "--width", "0.3", "--speed", "10"],
+                           capture_output=True, text=True, check=True).stdout
+    assert "the road ends 0.01 m lower than it starts" in table

@@ -42,6 +42,10 @@ def _shapes(args):
         print(f"    r(xi)      = {mod.EXPRESSION}")
         print(f"    Phi(gamma) = {mod.CLOSED_FORM or '(no elementary closed form)'}")
         print(f"    method     : {mod.METHOD}")
+        end = float(getattr(mod, "END_LEVEL", 0.0))
+        if end != 0.0:
+            print(f"    end level  : r(1) = {end:g} (a step or grade change: the road ends "
+                  "depth*r(1) lower than it starts)")
         disks = [b for b in mod.BRANCHES if b["kind"] == "series"]
         print("    branches   : " + "; ".join(
             f"series |gamma - {_center(b['center'])}| < {b['radius']:.3g}" for b in disks)
