@@ -330,11 +330,29 @@ class RoadEvent(WholeEvent):
                 f = self.features[fi]
                 lag = np.maximum(sg["Xb"] - x_exit, 0.0) / v
                 P = P + f["amp_after"][i][cases] * np.exp(lag[:, None] * lam)
+        if not hasattr(self, "_P_end"):
+            self._P_end = np.zeros((self.N, p), dtype=complex)
+        self._P_end[cases] = P  # the exact state at the last exit (after_terms)
         self._ctx.update(first=first, last=last, F=F)
         self._search(cases, F, first, last, h, out, seg_stats)
         self._free(cases, free, out)
         del self._ctx
         return np.flatnonzero(bad)
+
+    def after_terms(self, cases=None, t_start=None):
+        """As :meth:`WholeEvent.after_terms`; after :meth:`extremes` the default call (every
+        case, from T_end) takes the exact past part P at the last exit that the march carried
+        (F(T_end + τ) = Re Σ G P e^{λτ} + offset, the offset from the final levels)."""
+        if cases is not None or t_start is not None or not hasattr(self, "_P_end"):
+            return super().after_terms(cases, t_start)
+        T = self.terms
+        level = np.zeros(T.l.size)
+        for f in self.features:
+            level += float(f["a"][0]) * f["E"]  # every contact has passed every feature
+        q_inf = -(T.d1 @ level) / T.lam
+        c = self._P_end[:, None, :] * T.G[None, :, :]
+        off = np.broadcast_to((T.G @ q_inf).real - T.K_int @ level, (self.N, T.l.size))
+        return c, off.copy()
 
     def _nodes(self, pr, cnt):
         """Shape values at the Gauss–Legendre nodes of a pair's steps (cnt − 1, M) and the

@@ -42,7 +42,11 @@ def _compare(veh, road, v):
     worst = 0.0
     for k in KEYS:
         worst = max(worst, float(np.max(np.abs(getattr(a, k) - getattr(g, k)) / scale)))
-    # the after-passage part is the same function (exact harmonics) in both
+    # the after-passage part is the same function (exact harmonics) in both: the road
+    # march's from the state it carried to the last exit, the general engine's summed anew
+    c_a, c_g = a.complex_amplitude, g.complex_amplitude
+    assert np.max(np.abs(c_a - c_g)) <= 1e-12 * np.max(np.abs(c_g))
+    assert np.max(np.abs(a.after_offset - g.after_offset)) <= 1e-12 * np.max(scale)
     assert np.allclose(a.total_peak, g.total_peak, rtol=1e-12, atol=0)
     return worst, a, g
 
