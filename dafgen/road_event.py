@@ -235,6 +235,8 @@ class RoadEvent(WholeEvent):
         free = []  # (segment, P at its start)
         seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
         wcache = {}  # step weights per (step length, count)
+        ends = []  # exits of the current segment: (a D, phi − marched Φ)
+        fixes = []  # spot-checked cases of the current segment: (cases, a D, exact − marched)
         lay = {n: (s0, cnt) for n, s0, cnt in layout}
         cnt_of = np.zeros(len(segs), dtype=int)
         for n_, _, c_ in layout:
@@ -266,13 +268,14 @@ class RoadEvent(WholeEvent):
                 Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
                 wcache[key] = (E, Wr.view(float), az_max)
             E, Wr, az_max = wcache[key]
-            # the exact past part at every sample (one multiply per step), into Ψ
-            Ps = Psi[sl]
-            Ps[0] = P
-            for j in range(1, cnt):
-                np.multiply(Ps[j - 1], E, out=Ps[j])
-            P = Ps[-1].copy()
-            tmp = np.empty((Nc, p), dtype=complex)
+            # Ψ = P + Σ_on a D Φ marched as a whole: Ψ_j = e^{γδ} Ψ_{j−1} + Σ a D inc_j; the
+            # past part P (exact) and each pair's Φ at the segment's end from the powers
+            # e^{jγδ}: Φ_end = E^{n−1} Φ_0 + Σ_j E^{n−1−j} inc_j (same recurrence, summed)
+            Ys = Psi[sl]
+            Ep = np.cumprod(np.broadcast_to(E, (cnt - 1, Nc, p)), axis=0)  # E^1 … E^(n−1)
+            Ys[0] = P
+            P = Ep[-1] * P  # the exact past part at the segment's end
+            incY = None
             for pr in sg["pairs"]:
                 key = (pr["f"], pr["i"])
                 f = self.features[pr["f"]]
@@ -289,30 +292,59 @@ class RoadEvent(WholeEvent):
                                                      np.full((Nc, 1), pr["sa"])), complex)
                     err0 = np.zeros((Nc, p))
                     big0 = np.abs(ph0)
-                Ph = np.empty((cnt, Nc, p), dtype=complex)
-                Ph[1:] = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # the increments
-                Ph[0] = ph0
-                for j in range(1, cnt):
-                    np.multiply(Ph[j - 1], E, out=tmp)
-                    Ph[j] += tmp
-                # scale of the tolerance: the largest |Φ| at every 4th sample and the end
-                # (a smaller scale only makes the test stricter)
-                big = np.maximum(big0, np.maximum(np.max(np.abs(Ph[::4]), axis=0),
-                                                  np.abs(Ph[-1])))
+                inc = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # steps 1 … n−1
+                ph_end = Ep[-1] * ph0 + inc[-1]
+                if cnt > 2:
+                    ph_end += np.einsum("jcp,jcp->cp", Ep[cnt - 3::-1], inc[:-1])
+                coef = pr["a"] * T.D[:, pr["i"]]
+                # scale of the tolerance: the largest |Φ| at the pair's segment ends so far
+                # (a smaller scale than the largest over the passage: a stricter test)
+                big = np.maximum(big0, np.maximum(np.abs(ph0), np.abs(ph_end)))
                 # quadrature (moment bound) and rounding of the recurrence
                 # (the bound grows with |z|: evaluated at the chunk's largest |z| per mode)
                 err = err0 + az_max * _poly_bound(mom, az_max) + (8 * cnt * _EPS) * big
-                if pr["sb"] == 1.0:
-                    exact = f["phi1"][cases]
-                    err_end = np.abs(Ph[-1] - exact)
+                exact = f["phi1"][cases] if pr["sb"] == 1.0 else None
+                if exact is not None:
+                    big = np.maximum(big, np.abs(exact))
+                sus = np.flatnonzero(np.any(err > _MARCH_TOL * big, axis=1) & ~bad)
+                if sus.size:
+                    # the bound (an upper bound, pessimistic for steep shapes such as the
+                    # gaussian) does not prove it: the general engine's own test on these
+                    # cases, the marched Φ at the middle and last sample against
+                    # phi_partial (phi at s = 1); passed, the end takes the exact value and
+                    # the error restarts from it; failed, the case goes to WholeEvent
+                    ok, ex_end = self._spot_check(mod, f, cases[sus], pr, cnt, ph0[sus],
+                                                  inc[:, sus], Ep[:, sus], ph_end[sus],
+                                                  big[sus],
+                                                  None if exact is None else exact[sus])
+                    bad[sus[~ok]] = True
+                    acc = sus[ok]
+                    fixes.append((acc, coef, ex_end[ok] - ph_end[acc]))
+                    ph_end[acc] = ex_end[ok]
+                    err[acc] = 0.0
+                Ys[0] += coef * ph0
+                inc *= coef
+                if incY is None:
+                    incY = inc
+                else:
+                    incY += inc
+                if exact is not None:
+                    err_end = np.abs(ph_end - exact)
                     bad |= np.any((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big),
                                   axis=1)
-                    Ph[-1] = exact
+                    ends.append((coef, exact - ph_end))  # the exit sample takes phi exactly
                 else:
                     bad |= np.any(err > _MARCH_TOL * big, axis=1)
-                    phi_cur[key] = (Ph[-1].copy(), err, big)
-                Ph *= pr["a"] * T.D[:, pr["i"]]
-                Ps += Ph
+                    phi_cur[key] = (ph_end, err, big)
+            for j in range(1, cnt):
+                np.multiply(Ys[j - 1], E, out=Ys[j])
+                Ys[j] += incY[j - 1]
+            for coef, fix in ends:
+                Ys[-1] += coef * fix
+            ends.clear()
+            for acc, coef, fix in fixes:  # spot-checked cases: the exact Φ at the end
+                Ys[-1, acc] += coef * fix
+            fixes.clear()
             # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
             r, rp = self._road(sg, cnt)  # (cnt, m) road and dr/dX under each contact
             base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
@@ -353,6 +385,25 @@ class RoadEvent(WholeEvent):
         c = self._P_end[:, None, :] * T.G[None, :, :]
         off = np.broadcast_to((T.G @ q_inf).real - T.K_int @ level, (self.N, T.l.size))
         return c, off.copy()
+
+    @staticmethod
+    def _spot_check(mod, f, cs, pr, cnt, ph0, inc, Ep, ph_end, big, exact):
+        """The general engine's test of a marched segment for cases ``cs``: Φ at the middle
+        sample (from the recurrence's powers) and at the end against phi_partial (``exact``
+        = phi at s = 1, rows of cs), to _MARCH_TOL of the largest |Φ| (per mode). Returns (ok (k,),
+        the exact Φ at the end (k, p))."""
+        jm = (cnt - 1) // 2
+        ph_mid = Ep[jm - 1] * ph0 + inc[jm - 1]
+        if jm > 1:
+            ph_mid += np.einsum("jcp,jcp->cp", Ep[jm - 2::-1], inc[:jm - 1])
+        gam = f["gamma"][cs]
+        s_mid = pr["sa"] + (pr["sb"] - pr["sa"]) * jm / (cnt - 1)
+        ex_mid = np.asarray(mod.phi_partial(gam, np.full((cs.size, 1), s_mid)), complex)
+        ex_end = exact if exact is not None else np.asarray(
+            mod.phi_partial(gam, np.full((cs.size, 1), pr["sb"])), complex)
+        scale = np.maximum(big, np.maximum(np.abs(ex_mid), np.abs(ex_end)))
+        dev = np.maximum(np.abs(ph_mid - ex_mid), np.abs(ph_end - ex_end))
+        return np.all(dev <= _MARCH_TOL * scale, axis=1), ex_end
 
     def _nodes(self, pr, cnt):
         """Shape values at the Gauss–Legendre nodes of a pair's steps (cnt − 1, M) and the

@@ -152,3 +152,24 @@ def test_road_march_event_peak_against_time_integration(model):
         far = np.min(np.abs(t[:, None] - jumps[None, :]), axis=1) > 1e-9
         got = res.force(t[far])[k]  # (batch, T, m)
         assert np.max(np.abs(got - ref[far])) <= 1e-8 * np.max(np.abs(ref))
+
+
+def test_spot_checked_segments_match_general_engine(monkeypatch):
+    """Where the march's error bound is too pessimistic to prove 1e-12 (steep shapes such as
+    the gaussian on 8-sample segments), the segment is checked as the general engine checks
+    it (marched Φ at its middle and end against phi_partial); the results still agree."""
+    calls = []
+    orig = re_mod.RoadEvent._spot_check
+
+    def spy(*args):
+        ok, ex = orig(*args)
+        calls.append(int(ok.size))
+        return ok, ex
+
+    monkeypatch.setattr(re_mod.RoadEvent, "_spot_check", staticmethod(spy))
+    road = Road([(0.4, "gaussian", 0.02, 0.3), (1.5, "poly4", 0.01, 0.5),
+                 (3.0, "triangle", 0.015, 0.2)])
+    for model in ("quarter_car", "half_car"):
+        w, _, _ = _compare(getattr(models, model)(), road, np.linspace(3.0, 40.0, 60))
+        assert w <= 1e-9, w
+    assert sum(calls) > 0  # the spot-check path was taken
