@@ -72,7 +72,8 @@ from dafgen.profile_event import _one_blas_thread
 __all__ = ["RoadEvent", "road_event_applies"]
 
 _CHUNK_BYTES = 64 * 2 ** 20  # per chunk of speeds (kept Ψ and F at every sample)
-_CHUNK_RATIO = 1.25  # the speeds of one chunk are within this ratio (shared sample counts)
+_WASTE = 0.1  # a chunk of speeds shares its slowest speed's sample counts: ≤ 10 % extra
+_MIN_CHUNK = 256  # … unless it is smaller than this
 _K = 16  # moments of the march's error bound (module docstring)
 _REF = [np.polynomial.legendre.leggauss(n) for n in (20, 24)]
 _REF = [(0.5 * (x + 1.0), 0.5 * w) for x, w in _REF]
@@ -180,17 +181,23 @@ class RoadEvent(WholeEvent):
         h = 2 * np.pi / (_PER_PERIOD * np.max(np.abs(T.lam)))
         order = np.argsort(self.v, kind="stable")
         vs = self.v[order]
-        # samples per speed at the slowest speed (upper bound of every chunk's count)
-        per = sum(max(math.ceil((s["Xb"] - s["Xa"]) / (vs[0] * h)) + 1, _MIN_ON)
-                  for s in self._segs if s["pairs"])
-        per_case = per * (16 * T.lam.size + 8 * m) + 1
-        cap = max(1, int(_CHUNK_BYTES // per_case))
+        # samples each speed needs (its own counts), sorted by speed: a chunk takes the count
+        # of its slowest speed, so it grows while that wastes at most _WASTE of the samples
+        # (or while it is smaller than _MIN_CHUNK), within _CHUNK_BYTES
+        Lx = np.array([s["Xb"] - s["Xa"] for s in self._segs if s["pairs"]])
+        need = np.sum(np.maximum(np.ceil(Lx[None, :] / (vs[:, None] * h)) + 1, _MIN_ON),
+                      axis=1)  # (N,), decreasing
+        per_case = need * (16 * T.lam.size + 8 * m) + 1
+        csum = np.concatenate([[0.0], np.cumsum(need)])
         bad = []
         start = 0
         while start < N:
-            stop = min(N, start + cap)
-            stop = start + max(1, int(np.searchsorted(vs[start:stop],
-                                                      vs[start] * _CHUNK_RATIO, "right")))
+            k = np.arange(1, N - start + 1)
+            fits = (k * need[start] <= (1.0 + _WASTE) * (csum[start + k] - csum[start])) | \
+                (k <= _MIN_CHUNK)
+            fits &= k * per_case[start] <= _CHUNK_BYTES
+            size = max(1, int(np.argmin(fits)) if not fits.all() else k.size)
+            stop = start + size
             cases = order[start:stop]
             with _one_blas_thread():
                 bad.append(cases[self._chunk(cases, h, out)])
