@@ -170,6 +170,13 @@ def test_spot_checked_segments_match_general_engine(monkeypatch):
     road = Road([(0.4, "gaussian", 0.02, 0.3), (1.5, "poly4", 0.01, 0.5),
                  (3.0, "triangle", 0.015, 0.2)])
     for model in ("quarter_car", "half_car"):
-        w, _, _ = _compare(getattr(models, model)(), road, np.linspace(3.0, 40.0, 60))
+        veh = getattr(models, model)()
+        # the slowest speed: the gaussian's passage takes just under 7 sampling steps, so 8
+        # samples at about the largest step the engine uses (|λ|δt ≈ π/4), where the bound
+        # is not enough; the faster speeds share that count (one chunk)
+        h = 2 * np.pi / (8 * np.max(np.abs(veh.eigenvalues)))
+        v0 = 0.3 / (6.9 * h)
+        v = np.concatenate([v0 * (1 + 0.002 * np.arange(5)), np.linspace(1.1 * v0, 40.0, 20)])
+        w, _, _ = _compare(veh, road, np.sort(v))
         assert w <= 1e-9, w
     assert sum(calls) > 0  # the spot-check path was taken
