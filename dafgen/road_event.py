@@ -241,6 +241,8 @@ class RoadEvent(WholeEvent):
         bad = np.zeros(Nc, dtype=bool)
         free = []  # (segment, P at its start)
         seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
+        r_slot = np.empty((S, m))  # road and dr/dX under every contact at every slot
+        rp_slot = np.empty((S, m))
         wcache = {}  # step weights per (step length, count)
         ends = []  # exits of the current segment: (a D, phi − marched Φ)
         fixes = []  # spot-checked cases of the current segment: (cases, a D, exact − marched)
@@ -354,6 +356,7 @@ class RoadEvent(WholeEvent):
             fixes.clear()
             # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
             r, rp = self._road(sg, cnt)  # (cnt, m) road and dr/dX under each contact
+            r_slot[sl], rp_slot[sl] = r, rp
             base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
             Fc = (Psi[sl].reshape(-1, p).view(float) @ Gs).reshape(cnt, Nc, m)
             Fc += ((base.astype(complex).view(float) @ Gs) - r @ T.K_int.T)[:, None, :]
@@ -372,7 +375,7 @@ class RoadEvent(WholeEvent):
         if not hasattr(self, "_P_end"):
             self._P_end = np.zeros((self.N, p), dtype=complex)
         self._P_end[cases] = P  # the exact state at the last exit (after_terms)
-        self._ctx.update(first=first, last=last, F=F)
+        self._ctx.update(first=first, last=last, F=F, r_slot=r_slot, rp_slot=rp_slot)
         self._search(cases, F, first, last, h, out, seg_stats)
         self._free(cases, free, out)
         del self._ctx
@@ -481,14 +484,19 @@ class RoadEvent(WholeEvent):
             wpos = np.full(k, -1)
             wpos[nz] = np.arange(nz.size)
         level = pt["level"][segn]  # (k, m)
-        r = level.copy()
-        rp = np.zeros(r.shape)
+        # at τ = 0 the road is the sample's (kept); inside a step it is evaluated
+        r = ctx["r_slot"][rows]
+        rp = ctx["rp_slot"][rows]
         rpp = np.zeros(r.shape)
         # every (row, pair of its segment) entry
         ne = pt["ne"][segn]
         rep = np.repeat(np.arange(k), ne)
         e = pt["e0"][segn][rep] + (np.arange(rep.size) - np.repeat(np.cumsum(ne) - ne, ne))
         ef = pt["f"][e]
+        moved = tau[rep] != 0.0
+        if nz.size:
+            r[nz] = level[nz]
+            rp[nz] = 0.0
         for fi in np.unique(ef):
             w = np.flatnonzero(ef == fi)
             rw, ew = rep[w], e[w]
@@ -498,18 +506,19 @@ class RoadEvent(WholeEvent):
             jr, cr = jj[rw], cnt[rw]
             s0 = np.where(jr == cr - 1, sb_, sa + (sb_ - sa) * jr / (cr - 1))
             d = tau[rw] * vv[rw] / b
-            coef = a[:, None] * T.D[:, i].T  # (k_w, p)
-            mv = wpos[rw] >= 0 if nz.size else np.zeros(rw.size, dtype=bool)
-            if np.any(mv):
-                R = np.asarray(mod.shape(s0[mv, None] + d[mv, None] * _GL_X), dtype=float)
-                inc = np.einsum("km,kpm->kp", R, W[wpos[rw[mv]]])
-                np.add.at(psi, rw[mv], coef[mv] * inc)
+            mv = moved[w]
             s = np.clip(s0 + d, lo, hi)
-            np.add.at(r, (rw, i), a * np.asarray(mod.shape(s), dtype=float))
-            s_sl = np.where((s >= hi) & (hi < 1.0), hi - _EDGE, s)
-            np.add.at(rp, (rw, i), a / b * np.asarray(mod.slope(s_sl), dtype=float))
+            if np.any(mv):
+                coef = a[mv, None] * T.D[:, i[mv]].T  # (k_w, p)
+                R = np.asarray(mod.shape(s0[mv, None] + d[mv, None] * _GL_X), dtype=float)
+                inc = coef * np.einsum("km,kpm->kp", R, W[wpos[rw[mv]]])
+                _scatter_add(psi, rw[mv], inc)
+                sm, rm, im = s[mv], rw[mv], i[mv]
+                r[rm, im] += a[mv] * np.asarray(mod.shape(sm), dtype=float)
+                s_sl = np.where((sm >= hi[mv]) & (hi[mv] < 1.0), hi[mv] - _EDGE, sm)
+                rp[rm, im] += a[mv] / b[mv] * np.asarray(mod.slope(s_sl), dtype=float)
             if damped:
-                np.add.at(rpp, (rw, i), a / (b * b) * _second_derivative(mod, s, lo, hi))
+                rpp[rw, i] += a / (b * b) * _second_derivative(mod, s, lo, hi)
         rdot = rp * vv[:, None]  # dr/dt
         q = psi - level @ T.D.T + r @ T.d2.T
         F = (q @ T.G.T).real - r @ T.K_int.T - rdot @ T.C_int.T
@@ -684,6 +693,14 @@ def _gl_weights(z):
     np.divide(E[..., None], lo, out=ex[..., :_HALF])  # e^{z(1 − x_m)} = e^z / e^{z x_m}
     ex *= z[..., None] * _GL_W
     return E, ex
+
+
+def _scatter_add(out, rows, vals):
+    """out[rows] += vals, rows possibly repeated (two pairs of one feature in a segment)."""
+    if np.unique(rows).size == rows.size:
+        out[rows] += vals
+    else:
+        np.add.at(out, rows, vals)
 
 
 def type_feature(f, rows):
