@@ -372,7 +372,12 @@ def test_degree_seven_polynomial_generates_and_meets_the_bar(tmp_path):
     assert any("normalized numerically" in m for m in log)
     mod = _import_generated(tmp_path, "p7_pkg", "poly7")
     src = sympy.sympify(expr, locals={"xi": xi})
-    scale = 1 / float(mod.shape(np.linspace(0, 1, 20001)).max())   # range → 1
+    # peak-to-peak range of the source, from the numeric roots of r' (sympy nroots at 30
+    # digits: another route than the generator's)
+    crit = [sympy.re(z) for z in sympy.Poly(sympy.diff(src, xi), xi).nroots(n=30)
+            if abs(sympy.im(z)) < 1e-25 and 0 < sympy.re(z) < 1]
+    vals = [src.subs(xi, p).evalf(30) for p in [0, 1, *crit]]
+    scale = float(max(vals) - min(vals))
     rng = np.random.default_rng(11)
     z = 10 ** rng.uniform(-6, 2.3, 160) * np.exp(1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 160))
     worst = 0.0
@@ -381,8 +386,7 @@ def test_degree_seven_polynomial_generates_and_meets_the_bar(tmp_path):
         ref = ref / scale
         err = abs(got - ref) / abs(ref) / (max(1.0, kappa) * EPS)
         worst = max(worst, err)
-    # the shape's own peak-to-peak is found to 30 digits; the sampled max above to ~1e-9
-    assert worst <= 8 + 1e-9 / EPS, worst
+    assert worst <= 8, worst
     ref_rel = [abs(got - _phi_quad(src, g)[0] / scale) / abs(got) for g, got in
                zip(z[:20], mod.phi(z[:20]))]
     assert max(ref_rel) < 1e-8
