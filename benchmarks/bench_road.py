@@ -123,6 +123,7 @@ def part34(args, hc, prof, ve):
         runs += [("4. with a 0.25 m footprint", prof, 0.25, ve),
                  ("4b. unequal spacing", uneven(prof), None, ve[::50])]
     for label, road, fp, speeds in runs:
+        _ = traverse(hc, road, speeds[:20], footprint=fp).event_peak  # warm-up
         vs = speeds
         vgs = vs[np.linspace(0, vs.size - 1, min(args.general_speeds, vs.size)).astype(int)]
         c0, w0 = time.process_time(), time.perf_counter()
