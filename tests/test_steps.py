@@ -215,3 +215,23 @@ def test_cli_reports_the_level_change():
                                   "--depth", "0.01", "--width", "0.3", "--speed", "10"],
                            capture_output=True, text=True, check=True).stdout
     assert "the road ends 0.01 m lower than it starts" in table
+
+
+def test_bridge_road_file_matches_the_api():
+    """examples/bridge_joints.toml through `dafgen forces --road` equals traverse() of the
+    same Road (notebook 08 §5)."""
+    import json
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "-m", "dafgen.cli", "forces", "--vehicle",
+                           "half-car", "--road", str(root / "examples/bridge_joints.toml"),
+                           "--speed", "20", "--footprint", "0.25", "--json"],
+                          capture_output=True, text=True, check=True)
+    data = json.loads(proc.stdout)
+    road = Road([(0.0, "settlement", 0.02, 8.0), (8.0, "ramp", -0.02, 0.02),
+                 (38.02, "ramp", 0.01, 0.02), (38.04, "settlement", -0.01, 8.0)])
+    res = traverse(models.half_car(), road, 20.0, footprint=0.25)
+    got = [c["event_peak_n"] for c in data["contacts"]]
+    assert np.allclose(got, np.ravel(res.event_peak), rtol=1e-12, atol=0)
+    assert data["end_level_m"] == pytest.approx(0.0, abs=1e-15)
