@@ -208,11 +208,20 @@ def _scan(x, xc, z, mod, b, starts, linear):
     valid = idx < n
     idx = np.minimum(idx, n - 1)
     xi = (x[idx] - starts[:, None]) / b
-    valid &= (xi >= 0) & (xi <= 1)
+    after = np.searchsorted(x, starts + b, side="right")   # first sample past the feature
+    valid &= (xi >= 0) & (idx < after[:, None])
     u = np.where(valid, np.asarray(mod.shape(np.clip(xi, 0.0, 1.0)), dtype=float), 0.0)
     zi = z[idx]
     Su, Suu, Suz = u.sum(1), (u * u).sum(1), (u * zi).sum(1)
     S1, Sz, Szz = float(n), z.sum(), (z * z).sum()
+    E = float(getattr(mod, "END_LEVEL", 0.0))
+    if E != 0.0:
+        # a step or settlement: u = END_LEVEL on every sample after the feature (prefix sums)
+        cz = np.concatenate([[0.0], np.cumsum(z)])
+        n_after = n - after
+        Su = Su + E * n_after
+        Suu = Suu + E * E * n_after
+        Suz = Suz + E * (cz[-1] - cz[after])
     if not linear:
         # normal equations [[n, Su], [Su, Suu]] (c0, β) = (Sz, Suz)
         det = S1 * Suu - Su * Su
@@ -226,6 +235,9 @@ def _scan(x, xc, z, mod, b, starts, linear):
     xci = xc[idx]
     Sx, Sxx, Sxz = xc.sum(), (xc * xc).sum(), (xc * z).sum()
     Sux = (u * xci).sum(1)
+    if E != 0.0:
+        cx = np.concatenate([[0.0], np.cumsum(xc)])
+        Sux = Sux + E * (cx[-1] - cx[after])
     A = np.empty((starts.size, 3, 3))
     A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = S1, Sx, Su
     A[:, 1, 0], A[:, 1, 1], A[:, 1, 2] = Sx, Sxx, Sux

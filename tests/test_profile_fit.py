@@ -86,3 +86,42 @@ def test_compare_forces_of_the_fit():
     d = f.compare_forces(qc, np.array([5.0, 12.0, 25.0]))
     assert d["profile_peak"].shape == (3, 1)
     assert np.max(np.abs(d["relative_difference"])) < 0.02
+
+
+@pytest.mark.parametrize("baseline", ["constant", "linear"])
+def test_scan_of_a_step_shape_is_the_least_squares_fit(baseline):
+    """For a shape that ends at another level the scan counts u = END_LEVEL on every sample
+    after the feature: its residual sum of squares equals a direct lstsq at each start."""
+    from dafgen.profile_fit import _scan
+
+    rng = np.random.default_rng(2)
+    x = np.sort(rng.uniform(0.0, 10.0, 400))
+    z = rng.normal(0.0, 1e-3, x.size)
+    xc = x - x.mean()
+    mod = daf("settlement")
+    starts = np.array([0.5, 3.3, 6.0, 8.7])
+    b = 1.7
+    rss, _ = _scan(x, xc, z, mod, b, starts, baseline == "linear")
+    for s, got in zip(starts, rss):
+        u = np.clip((x - s) / b, 0.0, 1.0)
+        u = 3 * u**2 - 2 * u**3          # written here, not from the module
+        cols = [np.ones_like(x), u] if baseline == "constant" else [np.ones_like(x), xc, u]
+        A = np.stack(cols, axis=1)
+        theta = np.linalg.lstsq(A, z, rcond=None)[0]
+        want = float(np.sum((A @ theta - z) ** 2))
+        assert abs(got - want) <= 1e-9 * want
+
+
+@pytest.mark.parametrize("name,x0,b,depth", [("settlement", 6.0, 5.0, 0.03),
+                                             ("ramp", 9.0, 0.4, -0.015)])
+def test_step_shapes_are_recovered(name, x0, b, depth):
+    x = np.arange(0.0, 20.0, 0.025)
+    u = np.clip((x - x0) / b, 0.0, 1.0)
+    r = u if name == "ramp" else 3 * u**2 - 2 * u**3
+    exact = Profile.from_samples(x, 0.002 - depth * r).fit(shapes=[name]).best
+    assert abs(exact.start - x0) < 1e-6 and abs(exact.width - b) < 1e-6
+    assert abs(exact.depth - depth) < 1e-8 and exact.rms < 1e-9
+    noisy = Profile.from_samples(x, 0.002 - depth * r + np.random.default_rng(1).normal(
+        0.0, 3e-4, x.size)).fit()
+    assert noisy.best.shape == name
+    assert abs(noisy.best.depth - depth) < 0.02 * abs(depth) and noisy.best.rms < 3.3e-4
