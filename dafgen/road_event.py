@@ -654,27 +654,37 @@ class RoadEvent(WholeEvent):
         os_ = np.broadcast_to(np.arange(m)[None, None, :], (nf, Nc, m)).reshape(-1)
         c = c.reshape(-1, p)
         off = off.reshape(-1)
-        fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
+        Lr = np.repeat(L.reshape(-1), m)
+        t0 = np.repeat(ta.reshape(-1), m)
         # |F − offset| ≤ Σ|c| on the stretch (Re λ ≤ 0): rows that cannot beat the floors
-        # (the window extremes so far, which include both ends' values) are not searched
+        # (the window extremes so far, which include both ends' values) are not searched.
+        # Two rounds: first the stretch of each (case, output) whose bound exceeds its floors
+        # most, then the others against the floors that round has raised
         env = np.sum(np.abs(c), axis=1)
-        act = np.flatnonzero((off + env > fhi) | (off - env < flo))
-        if act.size == 0:
-            return
-        fmax, tmax, fmin, tmin = signed_extremes(
-            c[act], lam, off[act], np.repeat(L.reshape(-1), m)[act], chunk=8192,
-            floor_hi=fhi[act], floor_lo=flo[act])
-        t0 = np.repeat(ta.reshape(-1), m)[act]
-        cs, os_ = cs[act], os_[act]
-        hi = fmax > fhi[act]  # only a better value changes the window
-        lo = fmin < flo[act]
-        none = np.full(cs.size, -1)
-        if hi.any():
-            self._reduce(out, "window_max", cs[hi], os_[hi], fmax[hi], (t0 + tmax)[hi],
-                         none[hi], 1.0, m)
-        if lo.any():
-            self._reduce(out, "window_min", cs[lo], os_[lo], fmin[lo], (t0 + tmin)[lo],
-                         none[lo], -1.0, m)
+        fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
+        excess = np.maximum(off + env - fhi, flo - (off - env)).reshape(nf, Nc * m)
+        first = np.argmax(excess, axis=0) * (Nc * m) + np.arange(Nc * m)
+        first = first[excess.reshape(-1)[first] > 0]
+        rest = np.ones(cs.size, dtype=bool)
+        rest[first] = False
+        for rows in (first, np.flatnonzero(rest)):
+            fhi, flo = out["window_max"][cs[rows], os_[rows]], out["window_min"][cs[rows],
+                                                                               os_[rows]]
+            keep = (off[rows] + env[rows] > fhi) | (off[rows] - env[rows] < flo)
+            act, fhi, flo = rows[keep], fhi[keep], flo[keep]
+            if act.size == 0:
+                continue
+            fmax, tmax, fmin, tmin = signed_extremes(c[act], lam, off[act], Lr[act],
+                                                     chunk=8192, floor_hi=fhi, floor_lo=flo)
+            hi = fmax > fhi  # only a better value changes the window
+            lo = fmin < flo
+            none = np.full(act.size, -1)
+            if hi.any():
+                self._reduce(out, "window_max", cs[act][hi], os_[act][hi], fmax[hi],
+                             (t0[act] + tmax)[hi], none[hi], 1.0, m)
+            if lo.any():
+                self._reduce(out, "window_min", cs[act][lo], os_[act][lo], fmin[lo],
+                             (t0[act] + tmin)[lo], none[lo], -1.0, m)
 
 
 _HALF = _GL_X.size // 2
