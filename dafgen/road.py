@@ -38,9 +38,8 @@ import os
 import numpy as np
 
 from dafgen.checks import positive
-from dafgen.harmonics import signed_extremes
 from dafgen.profile import Profile
-from dafgen.response import PotholeResponse, resolve_shape
+from dafgen.response import PotholeResponse, _signed_extremes_any, resolve_shape
 
 __all__ = ["Road", "RoadFeature", "RoadResponse", "traverse"]
 
@@ -397,8 +396,9 @@ class RoadResponse(PotholeResponse):
         if "total" not in self._cache:
             c = self.complex_amplitude
             m, p = c.shape[-2:]
-            fmax, tmax, fmin, tmin = signed_extremes(c.reshape(-1, p), self.eigenvalues,
-                                                     self.after_offset.reshape(-1))
+            # (undamped modes: the sum bound, as for a pothole; see _signed_extremes_any)
+            fmax, tmax, fmin, tmin = _signed_extremes_any(c.reshape(-1, p), self.eigenvalues,
+                                                          self.after_offset.reshape(-1))
             hi = fmax >= -fmin
             val = np.where(hi, fmax, -fmin)
             tim = np.where(hi, tmax, tmin)

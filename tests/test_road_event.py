@@ -180,3 +180,19 @@ def test_spot_checked_segments_match_general_engine(monkeypatch):
         w, _, _ = _compare(veh, road, np.sort(v))
         assert w <= 1e-9, w
     assert sum(calls) > 0  # the spot-check path was taken
+
+
+@pytest.mark.parametrize("variant", ["short_wheelbase_tire_damping", "undamped"])
+def test_road_march_two_axles_on_one_feature_and_undamped_modes(variant):
+    """Both axles on the same feature at once (wheelbase 0.8 m, features up to 1.5 m wide;
+    with tire damping), and a half-car whose modes are all undamped (c_s = 0: the free
+    stretches are finite, after T_end the undamped sum bound in both engines)."""
+    if variant == "undamped":
+        veh = models.half_car(c_s=(0.0, 0.0))
+        assert np.all(veh.eigenvalues.real == 0)
+    else:
+        veh = models.half_car(a_front=0.4, a_rear=0.4, c_t=(2e3, 2e3))
+    road = Road([(0.3, "cosine", 0.02, 1.5), (2.5, "trapezoid", 0.01, 1.1),
+                 (4.0, "ramp", -0.01, 1.2), (6.0, "half_sine", 0.015, 0.9)])
+    w, _, _ = _compare(veh, road, np.linspace(4.0, 30.0, 25))
+    assert w <= 1e-9, w
