@@ -189,8 +189,10 @@ class RoadEvent(WholeEvent):
                       axis=1)  # (N,), decreasing
         per_case = need * (16 * T.lam.size + 8 * m) + 1
         csum = np.concatenate([[0.0], np.cumsum(need)])
-        bad = []
-        start = 0
+        # a speed whose samples alone exceed _CHUNK_BYTES (very slow) goes to the general
+        # engine, which splits a case's samples into bounded chunks
+        start = int(np.searchsorted(-per_case, -_CHUNK_BYTES, side="left"))
+        bad = [order[:start]]
         while start < N:
             k = np.arange(1, N - start + 1)
             fits = (k * need[start] <= (1.0 + _WASTE) * (csum[start + k] - csum[start])) | \
@@ -203,7 +205,7 @@ class RoadEvent(WholeEvent):
                 bad.append(cases[self._chunk(cases, h, out)])
             start = stop
         bad = np.concatenate(bad) if bad else np.zeros(0, dtype=int)
-        if bad.size:  # the march's bound or check failed: the general engine on those cases
+        if bad.size:  # too slow, or the march's bound and check failed: the general engine
             feats = [type_feature(f, bad) for f in self.features]
             sub = WholeEvent(T, feats, self.v[bad])
             ex = sub.extremes()

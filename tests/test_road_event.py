@@ -196,3 +196,17 @@ def test_road_march_two_axles_on_one_feature_and_undamped_modes(variant):
                  (4.0, "ramp", -0.01, 1.2), (6.0, "half_sine", 0.015, 0.9)])
     w, _, _ = _compare(veh, road, np.linspace(4.0, 30.0, 25))
     assert w <= 1e-9, w
+
+
+def test_unsorted_repeated_and_too_slow_speeds(monkeypatch):
+    """Speeds in any order, repeated, and speeds whose samples alone exceed the chunk memory
+    (forced small here: those go to the general engine): the same results, per speed."""
+    veh = models.half_car()
+    road = Road([(0.3, "cosine", 0.02, 1.5), (2.5, "trapezoid", 0.01, 1.1)])
+    v = np.array([30.0, 0.4, 7.0, 7.0, 12.0, 3.0, 0.4, 22.0])
+    w, a, _ = _compare(veh, road, v)
+    assert w <= 1e-9, w
+    assert np.array_equal(a.event_peak[2], a.event_peak[3])
+    monkeypatch.setattr(re_mod, "_CHUNK_BYTES", 2e5)
+    w, _, _ = _compare(veh, road, v)
+    assert w <= 1e-9, w
