@@ -134,6 +134,73 @@ def _harmonic_peak_modes(c, lam):
     return peak.reshape(shape)[()], when.reshape(shape)[()]
 
 
+def _harmonic_peak_factored(c, lam, G, want_time=True):
+    """harmonic_peak for c (..., m, p) of the form c[..., o, k] = G[o, k]·M[..., k] (a
+    vehicle whose modes are all simple: every contact's harmonic of mode k has the same
+    phase up to the constant arg G[o, k]), lam (p,) with Im λ ≥ 0.
+
+    The same closed form as :func:`_harmonic_peak_modes`, ω t* = (π/2 − arg(cλ)) mod π, with
+    arg(c_o λ) = arg(c_r λ) + arg G[o, k] − arg G[r, k] (r the contact with the largest
+    |G[·, k]|): one arctan per (point, mode) instead of one per (point, contact, mode). The
+    phases differ from the direct formula by rounding (~1e-16 rad). Returns (peak, time) or,
+    with ``want_time`` False, (peak, None)."""
+    omega = lam.imag
+    osc = omega > 0
+    inv_omega = np.where(osc, 1.0 / np.where(osc, omega, 1.0), 0.0)
+    ratio = np.where(osc, omega / np.abs(lam), 0.0)  # sin θ, 0 for a real mode
+    kappa = lam.real * inv_omega
+    shape = c.shape
+    m, p = shape[-2:]
+    flat = c.reshape(-1, m, p)
+    n = flat.shape[0]
+    ref = np.argmax(np.abs(G), axis=0)  # (p,)
+    dphi = np.angle(G) - np.angle(G[ref, np.arange(p)])[None, :]
+    A = np.mod(0.5 * np.pi - dphi, np.pi)  # (m, p) in [0, π)
+    peak = np.empty((n, m, p))
+    when = np.empty((n, m, p)) if want_time else None
+    rows = max(1, _BLOCK // (m * p))
+    for s in range(0, n, rows):
+        blk = np.ascontiguousarray(flat[s:s + rows].transpose(1, 2, 0))  # (m, p, rows)
+        r = blk.shape[-1]
+        pkT = np.empty((m, p, r))
+        whT = np.empty((m, p, r)) if want_time else None
+        y = np.empty(r)
+        b_l, b_a, b_0 = np.empty(r), np.empty(r), np.empty(r)
+        b_w = np.empty(r, dtype=bool)
+        for k in range(p):
+            w = blk[ref[k], k] * lam[k]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                th = np.divide(w.imag, w.real)
+            np.arctan(th, out=th)  # arg(c_r λ) mod π, in (−π/2, π/2); NaN where c = 0
+            # e^{κ x_o} = e^{κ A_o}·e^{−κ θ}·(e^{±κπ} where x_o wraps): one exponential per
+            # (point, mode); NaN where c = 0, where the peak is |Re c| = 0 (fmax below)
+            ek = np.multiply(th, -kappa[k])
+            np.exp(ek, out=ek)
+            for o in range(m):
+                np.subtract(A[o, k], th, out=y)  # in (−π/2, 3π/2): one wrap into [0, π)
+                later = np.multiply(ek, ratio[k] * np.exp(kappa[k] * A[o, k]), out=b_l)
+                if A[o, k] < 0.5 * np.pi:
+                    wrap = np.less(y, 0.0, out=b_w)
+                    np.add(y, np.pi, out=y, where=wrap)
+                    np.multiply(later, np.exp(kappa[k] * np.pi), out=later, where=wrap)
+                else:
+                    wrap = np.greater_equal(y, np.pi, out=b_w)
+                    np.subtract(y, np.pi, out=y, where=wrap)
+                    np.multiply(later, np.exp(-kappa[k] * np.pi), out=later, where=wrap)
+                ck = blk[o, k]
+                later *= np.abs(ck, out=b_a)
+                at0 = np.abs(ck.real, out=b_0)
+                np.fmax(later, at0, out=pkT[o, k])
+                if want_time:
+                    np.fmax(y, 0.0, out=y)  # (NaN where c = 0: time 0)
+                    np.multiply(y, inv_omega[k], out=whT[o, k])
+                    whT[o, k] *= later > at0
+        peak[s:s + rows] = pkT.transpose(2, 0, 1)
+        if want_time:
+            when[s:s + rows] = whT.transpose(2, 0, 1)
+    return peak.reshape(shape), (when.reshape(shape) if want_time else None)
+
+
 _MAX_TIME_SCALE = 1e12
 """Largest accepted b/v and T_p [s]: beyond it (e.g. a speed of 1e-300 m/s) the passage
 lasts longer than 3e4 years and the event's time grid is meaningless in floating point."""
@@ -227,9 +294,11 @@ class PotholeResponse:
         c = GD * aPhi[..., None, :]
         # c is finite when both factors are and their magnitudes cannot overflow the product
         # (checking the factors costs far less than a pass over c); otherwise c itself
-        cheap_ok = (np.all(np.isfinite(GD)) and np.all(np.isfinite(aPhi))
-                    and float(np.max(np.abs(GD), initial=0.0))
-                    * float(np.max(np.abs(aPhi), initial=0.0)) < 1e300)
+        # (max of |Re|, |Im| over aPhi: NaN or inf anywhere makes it non-finite; √2 times it
+        # bounds |aPhi|)
+        a_max = float(np.max(np.abs(np.ascontiguousarray(aPhi).view(float)), initial=0.0))
+        cheap_ok = (np.all(np.isfinite(GD)) and np.isfinite(a_max)
+                    and float(np.max(np.abs(GD), initial=0.0)) * 2.0 * a_max < 1e300)
         if not cheap_ok and not np.all(np.isfinite(c)):
             bad = np.argwhere(~np.isfinite(np.broadcast_to(c, self.batch_shape + c.shape[-2:])))
             k = tuple(bad[0][:-2])
@@ -258,15 +327,30 @@ class PotholeResponse:
         """φ_ij = arg c_ij [rad] (Eq. 31); F^{j,i} = f e^{αt} cos(ωt + φ)."""
         return np.angle(self.complex_amplitude)
 
-    def _peaks(self):
-        if "peak" not in self._cache:
-            self._cache["peak"] = harmonic_peak(self.complex_amplitude, self.eigenvalues)
+    def _peaks(self, want_time=True):
+        """(peak, peak_time) per harmonic; with ``want_time`` False the time may be None."""
+        if "peak" not in self._cache and not ("peak_only" in self._cache and not want_time):
+            c, lam = self.complex_amplitude, self.eigenvalues
+            veh = self._vehicle
+            simple = (np.all(veh.multiplicity == 1) and np.all(lam.imag >= 0)
+                      and c.ndim >= 2 and c.shape[-1] == lam.size)
+            if simple:  # every contact's harmonic of a mode in phase up to arg G (factored)
+                G = np.asarray(veh.modal_terms().G, dtype=complex)
+                pk, tk = _harmonic_peak_factored(np.ascontiguousarray(c), lam, G, want_time)
+            else:
+                pk, tk = harmonic_peak(c, lam)
+            if tk is None:
+                self._cache["peak_only"] = pk
+                return pk, None
+            self._cache["peak"] = (pk[()], tk[()])
+        if not want_time and "peak" not in self._cache:
+            return self._cache["peak_only"], None
         return self._cache["peak"]
 
     @property
     def peak(self):
         """max_{t ≥ T_p} |F_c^{j,i}(t)| [N] per harmonic (closed form, module doc)."""
-        return self._peaks()[0]
+        return self._peaks(want_time=False)[0]
 
     @property
     def peak_time(self):
