@@ -207,3 +207,30 @@ def test_library_shape_by_name_and_unknown_name():
     with pytest.raises(ValueError, match="cosine"):
         veh.pothole("no_such_shape", 0.01, 0.7, 5.0)
     assert library is not None
+
+
+def test_factored_harmonic_peak_against_dense_sampling_and_the_direct_formula():
+    """The per-harmonic peaks of a vehicle with simple modes (one arctan per point and mode:
+    response._harmonic_peak_factored) against dense sampling of |Re(c e^{λt})| over t ≥ 0
+    (independent of both formulas; the first extreme is within one period) and against the
+    per-harmonic closed form (_harmonic_peak_modes), including c = 0 and both wraps."""
+    from dafgen.response import _harmonic_peak_factored, _harmonic_peak_modes
+
+    rng = np.random.default_rng(11)
+    lam = np.array([-0.3 + 12.0j, -0.04 + 17.0j, -6.5 + 97.0j, -30.0 + 80.0j])
+    G = rng.normal(size=(3, 4)) + 1j * rng.normal(size=(3, 4))
+    G[2, 1] = 0.0  # a contact that does not see mode 1
+    M = rng.normal(size=(400, 4)) + 1j * rng.normal(size=(400, 4))
+    M[:5] = 0.0
+    c = G[None, :, :] * M[:, None, :]
+    pk, tk = _harmonic_peak_factored(c, lam, G)
+    pk0, tk0 = _harmonic_peak_modes(c, lam)
+    assert np.max(np.abs(pk - pk0) / np.maximum(pk0, 1e-300)) <= 1e-14
+    assert np.max(np.abs(tk - tk0)) <= 1e-14
+    assert np.all(pk[:5] == 0.0) and np.all(tk[:5] == 0.0)
+    t = np.linspace(0.0, 2 * np.pi / 12.0, 20001)  # one period of the slowest mode
+    for k in range(4):
+        F = np.abs((c[:, :, k, None] * np.exp(lam[k] * t)).real)  # (400, 3, T)
+        dense = np.max(F, axis=-1)
+        assert np.all(pk[..., k] >= dense * (1 - 1e-12))
+        assert np.all(pk[..., k] <= dense * (1 + 1e-6) + 1e-300)
