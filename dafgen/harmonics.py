@@ -18,7 +18,9 @@ The search, per row of c (one case):
    local extremum within the margin (1/8·Σ|c||λ|²·h² of the sampled modes, plus twice the
    left-out envelope) of the row's best so far is kept; at the end those within the margin
    of the final best are refined by Newton's method on dF/dτ = 0 (the full sum), clipped to
-   ±h about the sample.
+   ±h about the sample. On a finite stretch the end τ = tau_max is such a candidate too,
+   kept only if the larger of F(tau_max) and the last sample before it, plus that block's
+   margin, can reach the best (a maximum between them is within that margin of one of them).
 
 The supremum also counts the limit τ → ∞ (``offset``; then the time is inf).
 """
