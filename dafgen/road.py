@@ -429,10 +429,11 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto"):
 
     ``engine``: "auto" (default) computes the extremes of a road whose features are all
     profiles (and a vehicle whose modes all decay) by the node march of
-    :mod:`dafgen.profile_event`, every other road by :class:`dafgen.event.WholeEvent`;
-    "general" forces the latter, "profile" the former (ValueError if it does not apply).
-    Both give the same suprema (tested to 1e-9 relative, measured ~1e-14); ``force(t)`` is
-    always the general engine's.
+    :mod:`dafgen.profile_event`; a road of marchable library features at more than one
+    speed by the road march of :mod:`dafgen.road_event`; every other road by
+    :class:`dafgen.event.WholeEvent`. "general" forces the last, "profile" and "road" the
+    others (ValueError if they do not apply). All give the same suprema (tested to 1e-9
+    relative, measured ~1e-14); ``force(t)`` is always the general engine's.
     """
     if isinstance(road, Profile):
         road = Road([(0.0, road)])
