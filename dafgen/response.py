@@ -156,19 +156,26 @@ def _harmonic_peak_factored(c, lam, G, want_time=True):
     ref = np.argmax(np.abs(G), axis=0)  # (p,)
     dphi = np.angle(G) - np.angle(G[ref, np.arange(p)])[None, :]
     A = np.mod(0.5 * np.pi - dphi, np.pi)  # (m, p) in [0, π)
+    # c_o = g_o·c_r with g_o = G[o, k]/G[r, k]: only the reference contact's values are read
+    # (a quarter of the block for the half-car's two contacts and four modes); |c_o| and
+    # Re c_o follow from them (exact for o = r, to rounding otherwise)
+    g = G / G[ref, np.arange(p)][None, :]
+    cols = np.arange(p)
     peak = np.empty((n, m, p))
     when = np.empty((n, m, p)) if want_time else None
     rows = max(1, _BLOCK // (m * p))
     for s in range(0, n, rows):
-        blk = np.ascontiguousarray(flat[s:s + rows].transpose(1, 2, 0))  # (m, p, rows)
+        blk = flat[s:s + rows, ref, cols].T.copy()  # (p, rows): c_r per mode
         r = blk.shape[-1]
         pkT = np.empty((m, p, r))
         whT = np.empty((m, p, r)) if want_time else None
         y = np.empty(r)
-        b_l, b_a, b_0 = np.empty(r), np.empty(r), np.empty(r)
+        b_l, b_0 = np.empty(r), np.empty(r)
         b_w = np.empty(r, dtype=bool)
         for k in range(p):
-            w = blk[ref[k], k] * lam[k]
+            cr = blk[k]
+            w = cr * lam[k]
+            mag_r = np.abs(cr)
             with np.errstate(divide="ignore", invalid="ignore"):
                 th = np.divide(w.imag, w.real)
             np.arctan(th, out=th)  # arg(c_r λ) mod π, in (−π/2, π/2); NaN where c = 0
@@ -187,9 +194,16 @@ def _harmonic_peak_factored(c, lam, G, want_time=True):
                     wrap = np.greater_equal(y, np.pi, out=b_w)
                     np.subtract(y, np.pi, out=y, where=wrap)
                     np.multiply(later, np.exp(-kappa[k] * np.pi), out=later, where=wrap)
-                ck = blk[o, k]
-                later *= np.abs(ck, out=b_a)
-                at0 = np.abs(ck.real, out=b_0)
+                if o == ref[k]:
+                    later *= mag_r
+                    at0 = np.abs(cr.real, out=b_0)
+                else:
+                    go = g[o, k]
+                    later *= mag_r
+                    later *= abs(go)
+                    at0 = np.multiply(cr.real, go.real, out=b_0)
+                    at0 -= go.imag * cr.imag
+                    np.abs(at0, out=at0)
                 np.fmax(later, at0, out=pkT[o, k])
                 if want_time:
                     np.fmax(y, 0.0, out=y)  # (NaN where c = 0: time 0)
@@ -290,7 +304,11 @@ class PotholeResponse:
         if end_level != 0.0:
             Phi = Phi + end_level  # after a step: D·(Φ + E), docs/whole_event.md
         GD = vehicle.GD(self.speed)
-        aPhi = Phi * (-self.depth)[..., None]  # a·Φ, batch + (p,), a = −depth
+        if self.depth.ndim == 0:   # one depth: a = −depth folded into the small GD factor
+            GD = GD * (-float(self.depth))
+            aPhi = Phi
+        else:
+            aPhi = Phi * (-self.depth)[..., None]  # a·Φ, batch + (p,), a = −depth
         c = GD * aPhi[..., None, :]
         # c is finite when both factors are and their magnitudes cannot overflow the product
         # (checking the factors costs far less than a pass over c); otherwise c itself
