@@ -159,7 +159,8 @@ def _harmonic_peak_factored(c, lam, G, want_time=True):
     # c_o = g_o·c_r with g_o = G[o, k]/G[r, k]: only the reference contact's values are read
     # (a quarter of the block for the half-car's two contacts and four modes); |c_o| and
     # Re c_o follow from them (exact for o = r, to rounding otherwise)
-    g = G / G[ref, np.arange(p)][None, :]
+    g_r = np.broadcast_to(G[ref, np.arange(p)][None, :], G.shape)
+    g = np.divide(G, g_r, out=np.zeros_like(G), where=g_r != 0)  # a mode no contact sees: 0
     cols = np.arange(p)
     peak = np.empty((n, m, p))
     when = np.empty((n, m, p)) if want_time else None

@@ -234,3 +234,20 @@ def test_factored_harmonic_peak_against_dense_sampling_and_the_direct_formula():
         dense = np.max(F, axis=-1)
         assert np.all(pk[..., k] >= dense * (1 - 1e-12))
         assert np.all(pk[..., k] <= dense * (1 + 1e-6) + 1e-300)
+
+
+def test_factored_peaks_with_a_mode_no_contact_sees():
+    """The factored per-harmonic peak (c_o = G[o,k]/G[r,k]·c_r) when one mode has G = 0 at
+    every contact: zero peaks there, and the same as the direct closed form elsewhere."""
+    from dafgen.response import _harmonic_peak_factored, harmonic_peak
+
+    rng = np.random.default_rng(0)
+    lam = np.array([-0.5 + 10j, -1.0 + 30j, -2.0 + 50j])
+    G = rng.normal(size=(3, 3)) + 1j * rng.normal(size=(3, 3))
+    G[:, 1] = 0.0
+    M = rng.normal(size=(50, 3)) + 1j * rng.normal(size=(50, 3))
+    c = G[None] * M[:, None, :]
+    pk, tk = _harmonic_peak_factored(c, lam, G)
+    pk0, tk0 = harmonic_peak(c, lam)
+    assert np.all(pk[..., 1] == 0.0)
+    assert np.allclose(pk, pk0, rtol=4e-15, atol=0) and np.allclose(tk, tk0, rtol=0, atol=1e-15)
