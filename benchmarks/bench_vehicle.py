@@ -11,7 +11,8 @@ b ∈ [0.05, 3] m × speeds v ∈ [2, 40] m/s:
 3. the agreement of the two on that same sample: worst |F_DAF − F_sim| / max|F_sim|;
 4. the whole event (issue 9): ``event_peak`` (with passage peak, after-T_p peak and loads,
    all from one search) on an ``--event-grid`` × ``--event-grid`` sub-grid of the same
-   ranges, extrapolated to the full grid, against whole-event time integration of the same
+   ranges, extrapolated to the full grid, in this process and with ``workers=--workers``
+   processes (wall time), against whole-event time integration of the same
    sample (``dafgen.simulate`` with ``t_event``, DOP853 rtol 1e-12, passage + 1 s), and the
    agreement of ``force(t)`` with it; and the same sub-grid with ``phi_partial`` at every
    sample (the march of Φ switched off), as a baseline in the same process.
@@ -54,6 +55,8 @@ def main(argv=None):
     ap.add_argument("--grid", type=int, default=1000, help="grid points per axis")
     ap.add_argument("--sample", type=int, default=20, help="time-integrated sample size")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--workers", type=int, default=2,
+                    help="processes for the whole-event search in the workers= run (1: skip)")
     ap.add_argument("--event-grid", type=int, default=200,
                     help="points per axis of the whole-event sub-grid (1000 = the full grid)")
     args = ap.parse_args(argv)
@@ -146,6 +149,16 @@ def main(argv=None):
           f"{worst_ev:.2e}")
     print(f"  passage peak > after-T_p peak in {during:.1%} of the (case, axle) values; "
           f"event peak max {np.max(ep):.4g} N")
+    # the same sub-grid with the search in --workers processes (workers=, cases dealt out)
+    if args.workers > 1:
+        t0 = time.perf_counter()
+        evw = veh.pothole(shape, depth, ew, es, workers=args.workers)
+        epw = evw.event_peak
+        t_w = time.perf_counter() - t0
+        print(f"  with workers={args.workers} (processes)    : {t_w / (ne * ne) * 1e6:8.1f} us per "
+              f"case wall, full grid (extrapolated) {t_w / (ne * ne) * n_pts:8.1f} s   "
+              f"(goal <= 60 s); {t_event / t_w:.2f} x one process; results equal to "
+              f"{np.max(np.abs(epw - ep)) / np.max(np.abs(ep)):.1e}")
     # the same sub-grid with Φ from phi_partial at every sample and refinement iterate (the
     # march of dafgen.event switched off): the march's own gain, same process
     t0 = time.perf_counter()

@@ -288,8 +288,9 @@ class PotholeResponse:
     ``eigenvalues`` (p,) [rad/s] are the vehicle's, in the same mode order.
     """
 
-    def __init__(self, vehicle, shape, depth, width, speed):
+    def __init__(self, vehicle, shape, depth, width, speed, workers=None):
         self.shape = resolve_shape(shape)
+        self.workers = _check_workers(workers)
         self.depth = finite_array("depth", depth)
         self.width = positive("width", width)
         self.speed = positive("speed", speed)
@@ -467,7 +468,12 @@ class PotholeResponse:
         if "event" not in self._cache:
             w = self._whole()
             _check_event_samples(w)
-            self._cache["event"] = combine_event(w)
+            workers = _event_workers(self.workers, w.N if hasattr(w, "N") else None,
+                                     self.shape)
+            if workers > 1:
+                self._cache["event"] = _combine_event_parallel(self, workers)
+            else:
+                self._cache["event"] = combine_event(w)
         return self._cache["event"]
 
     def _shaped(self, x):
@@ -597,6 +603,93 @@ class PotholeResponse:
 _UNDAMPED_TAIL = 1e-13
 """With undamped and damped modes together, the damped part is followed until its envelope
 is below this fraction of |offset| + Σ|c| (then only the undamped sum bound remains)."""
+
+
+MIN_CASES_PER_WORKER = 2000
+"""Fewest cases per process of the parallel whole-event search (``workers=``): below it
+starting the processes costs more than it saves, and the search runs in this process."""
+
+
+TASK_CASES = 25_000
+"""Most cases per task of the parallel search (bounded memory per process)."""
+
+
+def _check_workers(workers):
+    """``workers``: None or 1 (this process), or an int ≥ 1 of processes for the whole-event
+    search of many cases."""
+    if workers is None:
+        return 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer ≥ 1 (processes for the whole-event "
+                         f"search); got {workers!r}")
+    return int(workers)
+
+
+def _shape_import_name(shape):
+    """The importable module name of a generated shape module, or None (a shape object that
+    another process cannot import: the search then stays in this process)."""
+    import importlib
+    import sys
+
+    name = getattr(shape, "__name__", None)
+    if not isinstance(name, str) or sys.modules.get(name) is not shape:
+        return None
+    try:
+        return name if importlib.import_module(name) is shape else None
+    except Exception:   # noqa: BLE001 (not importable by name: no parallel search)
+        return None
+
+
+def _event_workers(workers, n_cases, shape):
+    if workers <= 1 or n_cases is None or _shape_import_name(shape) is None:
+        return 1
+    return max(1, min(workers, n_cases // MIN_CASES_PER_WORKER))
+
+
+def _event_chunk(vehicle, shape_name, a, b, v):
+    """combine_event of the cases (a, b, v) in a worker process (module-level: picklable)."""
+    import importlib
+
+    from dafgen.event import Feature, WholeEvent
+
+    mod = importlib.import_module(shape_name)
+    w = WholeEvent(vehicle.modal_terms(), [Feature(np.zeros(a.size), a, b, mod)], v)
+    return combine_event(w)
+
+
+def _combine_event_parallel(res, workers):
+    """combine_event over the cases of ``res`` in ``workers`` processes (fork where
+    available): case k goes to task k mod T (T tasks of ≤ TASK_CASES cases), the tasks run
+    as processes free up, and the results are joined back in case order.
+    Every case is searched by the same code as in one process; the results agree to
+    rounding (≤ 1e-14 relative: the search's internal blocks depend on the batch)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    B = res.batch_shape
+    a = np.broadcast_to(-res.depth, B).ravel()
+    b = np.broadcast_to(res.width, B).ravel()
+    v = np.broadcast_to(res.speed, B).ravel()
+    # cases dealt out in turn to tasks of at most TASK_CASES (the cost of a case grows with
+    # b/v: contiguous chunks of a width x speed grid would give one process most of the
+    # work), the tasks handed to the processes as they free up
+    tasks = max(workers, -(-a.size // TASK_CASES))
+    picks = [np.arange(k, a.size, tasks) for k in range(tasks)]
+    name = _shape_import_name(res.shape)
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futs = [pool.submit(_event_chunk, res._vehicle, name, a[i], b[i], v[i])
+                for i in picks]
+        parts = [f.result() for f in futs]   # in task order, whichever process ran them
+    out = {}
+    for key in parts[0]:
+        first = parts[0][key]
+        arr = np.empty((a.size,) + first.shape[1:], dtype=first.dtype)
+        for i, part in zip(picks, parts):
+            arr[i] = part[key]
+        out[key] = arr
+    return out
 
 
 def combine_event(w):

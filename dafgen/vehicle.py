@@ -486,7 +486,7 @@ class Vehicle:
         return np.einsum("goi,...gi->...og", self._H, E)
 
     # ------------------------------------------------------------------ forces
-    def pothole(self, shape, depth, width, speed, footprint=None):
+    def pothole(self, shape, depth, width, speed, footprint=None, workers=None):
         """Tire forces after passing a pothole; see :class:`dafgen.response.PotholeResponse`.
 
         Parameters
@@ -507,9 +507,19 @@ class Vehicle:
             that of :func:`dafgen.road.traverse` over the one-feature road, and t = 0 is the
             moment the FRONT edge of the first contact patch reaches the pothole's start.
 
+        workers : int, optional
+            Processes for the whole-event search (``event_peak``, loads, …) of many cases:
+            the cases are split into that many contiguous chunks, each searched in its own
+            process (same code, same results as one process; at least
+            ``dafgen.response.MIN_CASES_PER_WORKER`` cases per process, else fewer). Default
+            None: this process. The after-passage harmonics are not affected.
+
         depth, width and speed broadcast together.
         """
         if footprint is not None:
+            if workers is not None:
+                raise ValueError("pothole(..., footprint=L): workers= applies to the point "
+                                 "contact only (the footprint runs the road march)")
             from dafgen.road import Road, traverse
 
             if np.ndim(depth) or np.ndim(width):
@@ -520,7 +530,7 @@ class Vehicle:
                             footprint=footprint)
         from dafgen.response import PotholeResponse
 
-        return PotholeResponse(self, shape, depth, width, speed)
+        return PotholeResponse(self, shape, depth, width, speed, workers=workers)
 
     def traverse(self, road_or_profile, speed, footprint=None):
         """Whole-event tire forces over a :class:`dafgen.Road` or :class:`dafgen.Profile`.

@@ -251,3 +251,38 @@ def test_factored_peaks_with_a_mode_no_contact_sees():
     pk0, tk0 = harmonic_peak(c, lam)
     assert np.all(pk[..., 1] == 0.0)
     assert np.allclose(pk, pk0, rtol=4e-15, atol=0) and np.allclose(tk, tk0, rtol=0, atol=1e-15)
+
+
+def test_whole_event_search_in_two_processes_equals_one():
+    """vehicle.pothole(..., workers=2): the whole-event search of many cases in two real
+    processes (cases dealt out in turn) gives this process's results to rounding."""
+    from dafgen import models
+    from dafgen.response import MIN_CASES_PER_WORKER
+
+    veh = models.half_car(c_t=(2e3, 3e3))
+    w = np.linspace(0.05, 2.0, 80)[:, None]
+    v = np.linspace(3.0, 35.0, 60)[None, :]
+    assert w.size * v.size >= 2 * MIN_CASES_PER_WORKER
+    one = veh.pothole("half_sine", 0.02, w, v)
+    two = veh.pothole("half_sine", 0.02, w, v, workers=2)
+    scale = np.max(one.event_peak)
+    for q in ("event_peak", "passage_peak", "max_force", "min_force", "max_load", "min_load"):
+        assert np.max(np.abs(getattr(two, q) - getattr(one, q))) <= 1e-13 * scale, q
+    assert np.array_equal(two.lift_off, one.lift_off)
+    assert np.array_equal(two.event_peak_after, one.event_peak_after)
+    tt, t1 = two.event_peak_time, one.event_peak_time
+    assert np.max(np.abs(tt - t1)) <= 1e-12 * np.max(t1)
+
+
+def test_workers_rules():
+    from dafgen import models
+
+    veh = models.quarter_car()
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="workers must be an integer"):
+            veh.pothole("cosine", 0.01, 0.5, 10.0, workers=bad)
+    with pytest.raises(ValueError, match="workers= applies to the point contact"):
+        veh.pothole("cosine", 0.01, 0.5, 10.0, footprint=0.2, workers=2)
+    # few cases, or a shape object another process cannot import: this process
+    r = veh.pothole("cosine", 0.01, [0.3, 0.5], 10.0, workers=2)
+    assert np.all(np.isfinite(r.event_peak))
