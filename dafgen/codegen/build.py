@@ -16,7 +16,15 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen.codegen import end_expansion, fallback, outer, partial, selfcheck, special
+from dafgen.codegen import (
+    end_expansion,
+    fallback,
+    outer,
+    partial,
+    selfcheck,
+    special,
+    special_pieces,
+)
 from dafgen.codegen.derive import NotElementary, closed_form
 from dafgen.codegen.moments import ShapeQuadrature
 from dafgen.codegen.printer import horner, number, print_expr, wrapped
@@ -207,14 +215,18 @@ def build(source, rel_source, log=print, gates=True):
     if cf is None:
         if special.applies(valid):      # a Gaussian piece: the scaled-erfc closed form
             route = special
+        elif special_pieces.applies(valid):   # Gaussian and polynomial pieces: the same
+            route = special_pieces
         else:
             route = end_expansion if end_expansion.applies(valid) else fallback
         fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
-        pp = _partial(valid, source, say, algebraic=route is fallback)
+        narrow = route.panel_width(valid) if route in (special, special_pieces) else None
+        pp = _partial(valid, source, say, algebraic=route is fallback, h_max=narrow)
+        pp.context["refine"] = route is special   # closed-form phi_partial where it holds
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],
                        fb.meta, scalar_path=False, pp=pp.context)
         if gates:
-            _check_partial(code, pp, source, say, valid)
+            _check_partial(code, pp, source, say, valid, width=narrow and narrow / 4)
         return Built(name=source.name, code=code, method=fb.method,
                      seconds=time.perf_counter() - start)
     cn = outer.numeric(cf)
@@ -252,15 +264,15 @@ class _Partial:
     context: dict
 
 
-def _partial(valid, source, say, algebraic):
-    data = partial.prepare(valid, where=str(source.path), algebraic=algebraic)
+def _partial(valid, source, say, algebraic, h_max=None):
+    data = partial.prepare(valid, where=str(source.path), algebraic=algebraic, h_max=h_max)
     terms = [len(p.coeffs) for p in data.panels]
     say(f"partial DAF: {len(data.panels)} Taylor panels, {min(terms)}-{max(terms)} terms"
         f"{', algebraic end series' if algebraic else ''}")
     return _Partial(data=data, context=partial.context(data))
 
 
-def _check_partial(code, pp, source, say, valid):
+def _check_partial(code, pp, source, say, valid, width=None):
     module = selfcheck.load(code)
     try:
         e_r, e_d = selfcheck.shape_and_slope(module, valid, where=str(source.path))
@@ -268,7 +280,7 @@ def _check_partial(code, pp, source, say, valid):
         raise ShapeError(str(exc)) from None
     say(f"self-check of shape() and slope() against the source expression: worst "
         f"{e_r:.1e}, {e_d:.1e} (relative)")
-    err = partial.self_check(module, pp.data)
+    err = partial.self_check(module, pp.data, width=width)
     say(f"self-check of phi_partial against 30+ digit quadrature: worst error {err:.2g} x "
         "max(1, kappa) eps")
     if not err <= BAR:

@@ -131,16 +131,21 @@ def _check_series(f, a, w, c, where, alpha=0, mirror=False):
                                  f"the shape at {float(arg):.6g}")
 
 
-def _panel(f, a, w, radius, where):
+def _panel(f, a, w, radius, where, unscaled_noise=False):
     c = _cauchy(f, a, radius)
     k = _truncate(c, w, where)
     c = c[:k]
     _check_series(f, a, w, c, where)
     with mpmath.workdps(DPS):
         scaled = [ck * mpmath.mpf(w) ** j * mpmath.factorial(j) for j, ck in enumerate(c)]
-        top = max(abs(v) for v in scaled)
-        # Rounding noise of the Cauchy sums (1e-50 relative) is an exact zero.
-        coeffs = [float(v) if abs(v) > NOISE * top else 0.0 for v in scaled]
+        # Rounding noise of the Cauchy sums (1e-50 relative) is an exact zero. With
+        # ``unscaled_noise`` the test is on c_k w^k (the term's size on the panel), not on
+        # C_k = c_k w^k k!: a narrow Gaussian's panel at an end has C_40 ~ 1e43 C_1, and
+        # the k! rule zeroed the slope term that is all of Φ(γ, s) at small s.
+        size = ([abs(ck) * mpmath.mpf(w) ** j for j, ck in enumerate(c)] if unscaled_noise
+                else [abs(v) for v in scaled])
+        top = max(size)
+        coeffs = [float(v) if m > NOISE * top else 0.0 for v, m in zip(scaled, size)]
     return Panel(a=float(a), w=float(w), coeffs=coeffs)
 
 
@@ -174,12 +179,16 @@ def _end_series(expr, at_one, alpha, width, where):
                      analytic=float(alpha) == int(alpha), raw=raw)
 
 
-def prepare(valid, where="<shape>", algebraic=False):
+def prepare(valid, where="<shape>", algebraic=False, h_max=None):
     """Panels, end series and breakpoints of Φ(γ, s) for a validated shape.
 
     ``algebraic``: the shape is on the fallback route for algebraic ends (its end
     exponents are read from sympy's leading terms); otherwise both ends are analytic.
+    ``h_max``: a narrower widest panel than H_MAX (a narrow Gaussian, whose Taylor series
+    needs panels of a fixed width in units of σ; see special.panel_width); it also
+    switches the panels' noise rule to the unscaled sizes (see ``_panel``).
     """
+    wmax = H_MAX if h_max is None else min(H_MAX, mpmath.mpf(h_max))
     where = f"{where}: partial DAF"
     pieces = valid.pieces
     first, last = pieces[0].expr, pieces[-1].expr
@@ -204,20 +213,20 @@ def prepare(valid, where="<shape>", algebraic=False):
             if i == len(pieces) - 1 and sing1:
                 hi = 1 - S_END
             if not (sing0 or sing1):
-                n = int(mpmath.ceil((hi - lo) / H_MAX - mpmath.mpf(10) ** -30))
+                n = int(mpmath.ceil((hi - lo) / wmax - mpmath.mpf(10) ** -30))
                 edges = [lo + (hi - lo) * j / n for j in range(n + 1)]
             else:
                 edges = [lo]
                 while edges[-1] < hi - mpmath.mpf(10) ** -40:
                     a = edges[-1]
                     dist = min(a if sing0 else mpmath.inf, (1 - a) if sing1 else mpmath.inf)
-                    w = min(H_MAX, dist / 3)
+                    w = min(wmax, dist / 3)
                     edges.append(hi if a + w > hi - w / 4 else a + w)
             for a, b in zip(edges[:-1], edges[1:]):
                 w = b - a
                 dist = min(a if sing0 else mpmath.inf, (1 - a) if sing1 else mpmath.inf)
                 radius = min(2 * w, 0.8 * dist)
-                panels.append(_panel(f, a, w, radius, where))
+                panels.append(_panel(f, a, w, radius, where, unscaled_noise=h_max is not None))
     head = _end_series(first, False, a0, S_END, where) if sing0 else None
     d_t = S_END if sing1 else mpmath.mpf(panels[-1].w)     # analytic end: the last panel
     # An end that is analytic (integer exponent, e.g. (1 - xi)**1 of sqrt(xi)*(1 - xi)) gets
@@ -340,9 +349,10 @@ class Reference:
     (``tests/reference.py``).
     """
 
-    def __init__(self, pieces, singular=(False, False)):
+    def __init__(self, pieces, singular=(False, False), width=None):
         self.pieces = [(sympy.lambdify(xi, p.expr, "mpmath"), p.lo, p.hi) for p in pieces]
         self.singular = singular
+        self.width = width     # sub-intervals at most this wide (a narrow Gaussian)
         self._rules = {}
 
     def _rule(self, dps):
@@ -365,6 +375,8 @@ class Reference:
                 if b <= a:
                     continue
                 n = max(1, int(abs(g) * float(b - a) / 3))
+                if self.width:
+                    n = max(n, int(math.ceil(float(b - a) / self.width)))
                 pts = mpmath.linspace(a, b, n + 1)
                 for lo_, hi_ in zip(pts[:-1], pts[1:]):
                     if any(self.singular):   # an algebraic end, maybe just beyond s
@@ -426,11 +438,12 @@ def check_points(breakpoints, seed=3):
     return pairs
 
 
-def self_check(module, data, pairs=None, pieces=None):
-    """Worst err / (max(1, κ_γ, κ_s) ε) of ``module.phi_partial`` over ``pairs``."""
+def self_check(module, data, pairs=None, pieces=None, width=None):
+    """Worst err / (max(1, κ_γ, κ_s) ε) of ``module.phi_partial`` over ``pairs``
+    (``width``: the reference's widest sub-interval, for a narrow Gaussian)."""
     pairs = pairs or check_points(data.breakpoints)
     ref = Reference(pieces if pieces is not None else data.pieces_source,
-                    (data.head is not None, not data.tail.analytic))
+                    (data.head is not None, not data.tail.analytic), width=width)
     g = np.array([p[0] for p in pairs], dtype=complex)
     s = np.array([p[1] for p in pairs])
     got = module.phi_partial(g, s)

@@ -78,9 +78,15 @@ def gaussian_parts(valid):
     if len(valid.pieces) != 1:
         return None
     p = valid.pieces[0]
-    if p.lo != 0 or p.hi != 1 or not p.expr.has(sympy.exp):
+    if p.lo != 0 or p.hi != 1:
         return None
-    r = p.expr
+    return gaussian_piece(p.expr)
+
+
+def gaussian_piece(r):
+    """(A, B, a, c) when the expression ``r`` is A e^{−a(ξ−c)²} + B (a > 0), else None."""
+    if not r.has(sympy.exp):
+        return None
     r1 = sympy.diff(r, xi)
     rho = sympy.cancel(sympy.powsimp(sympy.expand(sympy.diff(r1, xi) / r1), combine="exp"))
     if rho.has(sympy.exp) or not rho.is_rational_function(xi):
@@ -105,6 +111,17 @@ def gaussian_parts(valid):
     if B is None or not all(v.is_number for v in (A, B, a, c)):
         return None
     return A, B, a, c
+
+
+PANEL_SIGMAS = 0.9   # phi_partial's Taylor panels: widest panel 0.9/sqrt(a) (~1.3 sigma)
+
+
+def panel_width(valid):
+    """Widest Taylor panel of phi_partial for a Gaussian piece: 0.9/√a (σ = 1/√(2a)), so
+    that the panels' series converge as they do for a = 50 with the default 1/8 (a = 200,
+    σ = b/20, needs 1/16; the default fails to converge there)."""
+    a = gaussian_parts(valid)[2]
+    return float(PANEL_SIGMAS / sympy.sqrt(sympy.N(a, 30)))
 
 
 def applies(valid):
@@ -140,8 +157,9 @@ def _row(values):
     return ["    ["] + ["        " + line for line in body] + ["    ],"]
 
 
-def runtime_code(consts):
-    """The code of ``_erfcx_f`` and ``_outer`` (numpy only) for the constants ``consts``."""
+def erfcx_code():
+    """The code of the Taylor table and ``_erfcx_f`` (numpy only), shared by the one-piece
+    and the several-piece routes (:mod:`~dafgen.codegen.special_pieces`)."""
     E, F = erfcx_table()
     P = F.copy()
     P[:, 0] = E[:, 0]           # cell (0, 0): e itself (f = 1 - t e loses nothing there)
@@ -157,8 +175,6 @@ def runtime_code(consts):
         out += _row(P[k])
     out += ["])", f"_ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range({GRID}) "
             f"for j in range({GRID_IM})])"]
-    for key in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A", "ASQ", "B0"):
-        out.append(f"_G_{key} = {number(consts[key])}")
     out += [
         "", "",
         "def _erfcx_f(t):",
@@ -211,8 +227,16 @@ def runtime_code(consts):
         ]
         if hi != math.inf:
             out.append("        lo[m] = False")
+    out += ["    return e, f"]
+    return "\n".join(out)
+
+
+def runtime_code(consts):
+    """The code of ``_erfcx_f`` and ``_outer`` (numpy only) for the constants ``consts``."""
+    out = [erfcx_code(), ""]
+    for key in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A", "ASQ", "B0"):
+        out.append(f"_G_{key} = {number(consts[key])}")
     out += [
-        "    return e, f",
         "", "",
         "def _gauss(g):",
         "    # Phi outside the series disk: the scaled erfc form (module docstring of",
@@ -253,6 +277,94 @@ def runtime_code(consts):
         "    return out",
         "", "",
         "_outer_large = _outer",
+    ]
+    return "\n".join(out)
+
+
+PP_K = 2.0   # phi_partial: closed form where its terms sum to <= PP_K max(1, kappa_s) |value|
+
+
+def partial_code(consts):
+    """The code of ``_pp_refine`` (numpy only): Φ(γ, s) by the same scaled-erfc form with the
+    upper limit s, replacing the Taylor panels' value where its terms do not cancel.
+
+    With t_s = t₀ + √a·s, σ_s = √a(s − c) (signed), g_s = e^{−σ_s²}:
+
+        Φ(γ, s) = r̃(0)e^{γs} − r̃(s) + A g_s·[f(t_s) + σ_s e(t_s)]      (Re t_s ≥ 0; else
+                  τ = −t_s: A g_s·[f(τ) − σ_s e(τ)]) + e^{γs}·(the t₀ term of Φ)
+                  + A√π(γ/√a)·e^{γ(s−c)+γ²/(4a)}                          (Re t₀ < 0 ≤ Re t_s).
+
+    A g_s and r̃(s) are formed from the nearer end where s is far from c (s < c/2:
+    A g₀ e^{x₀}, r̃(0) + A g₀ expm1(x₀), x₀ = a s(2c − s); s > (1+c)/2: the same from 1 with
+    x₁ = a(1 − s)(1 + s − 2c)), else directly (s − c is exact there, Sterbenz), so that
+    their rounding stays within the shape's own condition number in s. The Taylor panels
+    lose digits exactly where |Φ(γ, s)| ≪ max r̃ (large |γ| near the imaginary axis:
+    Φ ≈ −r̃(s)); there these terms do not cancel, and the closed form is taken wherever the
+    sum of their magnitudes is at most PP_K·max(1, κ_s)·|Φ|, κ_s = |sγ(Φ + r̃(s))/Φ| (the
+    exact ∂Φ/∂s = γ(Φ + r̃(s)); κ_s ≤ κ, so the error, ≲ 2.2 ε × that ratio plus rounding,
+    stays within the bar 8 ε max(1, κ)); the generator's gate measures the result.
+    """
+    out = ["", ""]
+    for key in ("CC", "AA", "BB", "LO", "HI"):
+        out.append(f"_G_{key} = {number(consts[key])}")
+    out += [
+        f"_PP_K = {number(PP_K)}   # closed form where sum |terms| <= _PP_K*max(1, kappa_s)|Phi|",
+        "", "",
+        "def _pp_closed(g, x):",
+        "    # (Phi(gamma, s), sum of the magnitudes of its terms, r(s)) by the scaled erfc form",
+        "    # with upper limit s (dafgen/codegen/special.py, partial_code), 0 < s < 1,",
+        "    # Re(g*s) <= 600.",
+        "    t0 = g * (0.5 / _G_RA) - _G_S0",
+        "    ts = t0 + _G_RA * x",
+        "    sg = _G_RA * x - _G_S0",
+        "    d = x - _G_CC",
+        "    ag = _G_A * np.exp(-_G_AA * d * d)",
+        "    rs = ag + _G_BB",
+        "    lo = np.flatnonzero(x < _G_LO)",
+        "    if lo.size:",
+        "        u = x[lo]",
+        "        x0 = _G_AA * u * (2.0 * _G_CC - u)",
+        "        ag[lo] = _G_AG0 * np.exp(x0)",
+        "        rs[lo] = _G_R0 + _G_AG0 * np.expm1(x0)",
+        "    hi = np.flatnonzero(x > _G_HI)",
+        "    if hi.size:",
+        "        u = x[hi]",
+        "        x1 = _G_AA * (1.0 - u) * (1.0 + u - 2.0 * _G_CC)",
+        "        ag[hi] = _G_AG1 * np.exp(x1)",
+        "        rs[hi] = _G_R1 + _G_AG1 * np.expm1(x1)",
+        "    p0 = t0.real >= 0",
+        "    p1 = ts.real >= 0",
+        "    e1, f1 = _erfcx_f(np.where(p1, ts, -ts))",
+        "    se = sg * e1",
+        "    out = ag * np.where(p1, f1 + se, f1 - se) - rs",
+        "    size = np.abs(ag) * (np.abs(f1) + np.abs(se)) + np.abs(rs)",
+        "    mid = np.flatnonzero(p1 & ~p0)",
+        "    if mid.size:",
+        "        z = g[mid]",
+        "        v = _G_ASQ * z * np.exp(z * (d[mid] + z * _G_INV4A))",
+        "        out[mid] += v",
+        "        size[mid] += np.abs(v)",
+        "    e0, f0 = _erfcx_f(np.where(p0, t0, -t0))",
+        "    s0e = _G_S0 * e0",
+        "    w = np.exp(g * x)",
+        "    out += w * (_G_AG0 * np.where(p0, s0e - f0, -(f0 + s0e)) + _G_R0)",
+        "    size += np.abs(w) * (abs(_G_AG0) * (np.abs(f0) + np.abs(s0e)) + abs(_G_R0))",
+        "    return out, size, rs",
+        "", "",
+        "def _pp_refine(g, x, out):",
+        "    # phi_partial's values (1-d pairs g, x; out written in place) replaced by the closed",
+        "    # form where its terms do not cancel (size <= _PP_K * |value|); s = 0 and s = 1",
+        "    # (phi itself) and non-finite or zero gamma are left as they are.",
+        "    with np.errstate(all='ignore'):",
+        "        m = np.flatnonzero((x > 0.0) & (x < 1.0) & (g != 0) & np.isfinite(g)",
+        "                           & (g.real * x <= 600.0))",
+        "        if m.size:",
+        "            v, size, rs = _pp_closed(g[m], x[m])",
+        "            # err ~ 2.2 eps * size/|Phi| against the bar 8 eps * max(1, kappa), and",
+        "            # kappa >= kappa_s = |s*gamma*(Phi + r(s))/Phi| (dPhi/ds = gamma*(Phi + r))",
+        "            ks = np.abs(x[m] * g[m] * (v + rs))",
+        "            ok = size <= _PP_K * np.maximum(np.abs(v), ks)",
+        "            out[m[ok]] = v[ok]",
     ]
     return "\n".join(out)
 
@@ -318,7 +430,9 @@ def constants(parts, where):
         # A g + B must not be kept, or it would be all of Phi at |gamma| ~ 1e300.
         r0, r1 = (Am * g + Bm for g in (g0, g1))
         r0, r1 = (0.0 if abs(v) < 1e-25 else float(v) for v in (r0, r1))
-        return {"B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
+        return {"CC": float(cm), "AA": float(am), "BB": float(Bm), "LO": float(cm / 2),
+                "HI": float((1 + cm) / 2),
+                "B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
                 "R0": r0, "R1": r1, "RA": float(ra),
                 "S0": float(ra * cm), "S1": float(ra * (1 - cm)), "C1": float(1 - cm),
                 "INV4A": float(1 / (4 * am)), "ASQ": float(Am * mpmath.sqrt(mpmath.pi) / ra)}
@@ -379,7 +493,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     werr = _check_table(where)
     log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
         f"{werr:.2g} eps")
-    code = runtime_code(consts)
+    code = runtime_code(consts) + "\n" + partial_code(consts)
     ns = {"np": np}
     exec(code, ns)   # noqa: S102 - the code that will be written
     outer = ns["_outer"]

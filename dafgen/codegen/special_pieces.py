@@ -1,0 +1,339 @@
+"""Φ of a shape of several pieces, some of them Gaussian, through the scaled erfc per piece.
+
+Applies when the shape has more than one piece, every piece is either a Gaussian piece
+r̃ = A·e^{−a(ξ−c)²} + B (:func:`dafgen.codegen.special.gaussian_piece`) or a polynomial,
+and at least one piece is Gaussian: e.g. a flat-bottomed pothole with Gaussian edges.
+Shapes with elementary pieces only keep the elementary closed form; anything else goes
+where it went before (end expansion or fallback).
+
+## The formula
+
+Per piece [l, h] (integration by parts, and for a Gaussian piece the completed square of
+:mod:`~dafgen.codegen.special`),
+
+    γ∫_l^h e^{γ(1−ξ)} r̃ dξ = r̃(l)e^{γ(1−l)} − r̃(h)e^{γ(1−h)}
+                             + U(h)e^{γ(1−h)} − U(l)e^{γ(1−l)} + S,
+
+* polynomial piece P: U(x) = −Σ_{k≥1} P^{(k)}(x) γ^{−k} (finite), S = 0;
+* Gaussian piece, t(x) = γ/(2√a) + σ(x), σ(x) = √a(x − c), g(x) = e^{−σ(x)²},
+  e(t) = √π erfcx(t), f(t) = 1 − t e(t):
+  U(x) = A g(x)[f(t) + σ e(t)] (Re t ≥ 0), A g(x)[f(τ) − σ e(τ)] with τ = −t (Re t < 0);
+  S = A√π(γ/√a)·e^{γ(1−c)+γ²/(4a)} only when Re t(l) < 0 ≤ Re t(h).
+
+r̃ is continuous (validate), so the first two terms telescope over the pieces to
+r̃(0)e^γ − r̃(1) exactly (the O(1) parts that cancel are never formed), and
+
+    Φ = r̃(0)e^γ − r̃(1) + Σ_j e^{γ(1−x_j)} C_j(γ) + Σ_i S_i,
+    C_j = U_left(x_j) − U_right(x_j)   (the piece ending at x_j minus the one starting there),
+
+with the polynomial parts of C_j combined exactly (jumps of the derivatives, sympy at 40
+digits) and the Gaussian parts evaluated by the module's own scaled erfc
+(:func:`dafgen.codegen.special.erfcx_code`, ≤ 4 ε against mpmath, checked before writing).
+Re(γ(1 − x_j)) > 700 goes through logarithms; the straddle exponent is bounded at
+generation time (refused above special.MAX_EXPONENT).
+
+## Checks before anything is written
+
+The assembled Φ (moment series about 0 inside its disk, the formula above outside)
+against the un-rewritten erf form per piece at adaptive mpmath precision (raised until two
+evaluations 20 digits apart agree to 28 digits) out to |γ| = 1e4, and 30-digit quadrature
+of Eq. (13) for |γ| ≤ 20: worst error ≤ 8 ε max(1, κ), or ShapeError.
+"""
+
+import mpmath
+import numpy as np
+import sympy
+
+from dafgen.codegen import special
+from dafgen.codegen.fallback import BAR, R_S_CANDIDATES, Fallback, _score
+from dafgen.codegen.printer import number
+from dafgen.codegen.safe_expr import ShapeError
+from dafgen.codegen.series import choose_radius
+from dafgen.codegen.symbols import xi
+
+OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (series radius)
+
+
+def classify(valid):
+    """Per piece ("gauss", (A, B, a, c)) or ("poly", sympy.Poly), or None when the route
+    does not apply (one piece, a piece of another kind, or no Gaussian piece)."""
+    if len(valid.pieces) < 2:
+        return None
+    out = []
+    for p in valid.pieces:
+        expr = p.expr
+        if expr.is_polynomial(xi):
+            out.append(("poly", sympy.Poly(expr, xi)))
+            continue
+        parts = special.gaussian_piece(expr)
+        if parts is None:
+            return None
+        out.append(("gauss", parts))
+    if not any(kind == "gauss" for kind, _ in out):
+        return None
+    return out
+
+
+def applies(valid):
+    return classify(valid) is not None
+
+
+def _n(v, dps=40):
+    return mpmath.mpf(sympy.N(v, dps + 5))
+
+
+def plan(valid, where):
+    """Constants of the formula: breakpoints with their polynomial coefficients D_k and
+    Gaussian ends, the Gaussian pieces' straddle data, r̃(0) and r̃(1)."""
+    kinds = classify(valid)
+    pieces = valid.pieces
+    xs = [p.lo for p in pieces] + [pieces[-1].hi]
+    with mpmath.workdps(40):
+        gauss = []
+        for i, (kind, data) in enumerate(kinds):
+            if kind != "gauss":
+                gauss.append(None)
+                continue
+            A, B, a, c = (_n(v) for v in data)
+            lo, hi = _n(pieces[i].lo), _n(pieces[i].hi)
+            ra = mpmath.sqrt(a)
+            # Largest Re of the straddle exponent g(1-c) + g^2/(4a) over its strip
+            # Re t(l) < 0 <= Re t(h), i.e. 2a(c-h) <= Re g < 2a(c-l).
+            top = max(abs(v) * abs(1 - c) + v * v / (4 * a)
+                      for v in (2 * a * (c - hi), 2 * a * (c - lo)))
+            if top > special.MAX_EXPONENT:
+                raise ShapeError(f"{where}: piece {i + 1} is too narrow a Gaussian for the "
+                                 f"scaled erfc route (exponent up to {float(top):.3g} > "
+                                 f"{special.MAX_EXPONENT:g})")
+            ends = {}
+            for name, x in (("lo", lo), ("hi", hi)):
+                sig = ra * (x - c)
+                ends[name] = (float(sig), float(A * mpmath.exp(-sig * sig)))
+            gauss.append({"half": float(1 / (2 * ra)), "ends": ends,
+                          "asq": float(A * mpmath.sqrt(mpmath.pi) / ra),
+                          "c1": float(1 - c), "inv4a": float(1 / (4 * a)), "a": float(a)})
+        bps = []
+        for j, x in enumerate(xs):
+            d = {}
+            for side, i in (("left", j - 1), ("right", j)):
+                if not 0 <= i < len(pieces) or kinds[i][0] != "poly":
+                    continue
+                sign = -1 if side == "left" else 1      # C_j = U_left - U_right, U = -sum P^(k)
+                poly = kinds[i][1]
+                k = 1
+                der = poly.diff(xi)
+                while not der.is_zero:
+                    d[k] = d.get(k, 0) + sign * sympy.N(der.as_expr().subs(xi, x), 45)
+                    der = der.diff(xi)
+                    k += 1
+            coeffs = [0.0] * (max(d) + 1 if d else 1)
+            for k, v in d.items():
+                coeffs[k] = float(v)
+            while len(coeffs) > 1 and coeffs[-1] == 0.0:
+                coeffs.pop()
+            bps.append({"x": float(_n(x)), "one_minus_x": float(1 - _n(x)),
+                        "left": j - 1 if j >= 1 and kinds[j - 1][0] == "gauss" else None,
+                        "right": j if j < len(pieces) and kinds[j][0] == "gauss" else None,
+                        "poly": coeffs})
+        r0 = sympy.N(pieces[0].expr.subs(xi, 0), 45)
+        r1 = sympy.N(pieces[-1].expr.subs(xi, 1), 45)
+        # exactly 0 for a validated pothole; a 40-digit residue must not be kept
+        r0, r1 = (0.0 if abs(v) < 1e-25 else float(v) for v in (r0, r1))
+    return {"gauss": gauss, "bps": bps, "r0": r0, "r1": r1}
+
+
+def runtime_code(pl):
+    """``_outer`` (numpy only) for the plan ``pl``."""
+    out = [special.erfcx_code(), "", ""]
+    r1 = number(-pl["r1"]) if pl["r1"] else "0.0"
+    out += [
+        "def _gend(g, half, sig, ag):",
+        "    # U(x) at a Gaussian piece's end x (dafgen/codegen/special_pieces.py):",
+        "    # t = g/(2 sqrt a) + sig, sig = sqrt(a)*(x - c), ag = A*exp(-sig**2); and Re t >= 0.",
+        "    t = g * half + sig",
+        "    p = t.real >= 0",
+        "    e, f = _erfcx_f(np.where(p, t, -t))",
+        "    se = sig * e",
+        "    return ag * np.where(p, f + se, f - se), p",
+        "", "",
+        "def _outer(g):",
+        "    # Phi = r(0) e^g - r(1) + sum_j e^(g(1 - x_j)) C_j(g) + straddles (module docstring",
+        "    # of dafgen/codegen/special_pieces.py); Re(g(1 - x_j)) > 700 in logarithms.",
+        "    u = 1.0 / g",
+        f"    out = np.full(g.shape, {r1}, dtype=np.complex128)",
+    ]
+    if pl["r0"]:
+        out.append(f"    out += {number(pl['r0'])} * np.exp(g)")
+    for j, b in enumerate(pl["bps"]):
+        terms = []
+        for side, sign in (("left", "+"), ("right", "-")):
+            i = b[side]
+            if i is None:
+                continue
+            gp = pl["gauss"][i]
+            sig, ag = gp["ends"]["hi" if side == "left" else "lo"]
+            name = f"p{i}{'h' if side == 'left' else 'l'}"
+            out.append(f"    v{side[0]}, {name} = _gend(g, {number(gp['half'])}, {number(sig)}, "
+                       f"{number(ag)})")
+            terms.append(f"{sign} v{side[0]}")
+        poly = b["poly"]
+        if any(poly):
+            # sum_k D_k u**k, k >= 1 (Horner)
+            h = number(poly[-1])
+            for k in range(len(poly) - 2, 0, -1):
+                h = f"({h}) * u + {number(poly[k])}" if poly[k] else f"({h}) * u"
+            terms.append(f"+ ({h}) * u")
+        if terms:
+            expr = " ".join(terms)
+            out.append(f"    c{j} = {expr[2:] if expr.startswith('+ ') else expr}")
+        if not terms:
+            continue
+        if b["one_minus_x"] == 0.0:
+            out.append(f"    out += c{j}")
+        else:
+            om = number(b["one_minus_x"])
+            out += [
+                f"    w = g * {om}",
+                "    big = w.real > 700.0",
+                "    if big.any():",
+                f"        out += np.where(big, np.exp(w + np.log(c{j})), np.exp(w) * c{j})",
+                "    else:",
+                f"        out += np.exp(w) * c{j}",
+            ]
+    for i, gp in enumerate(pl["gauss"]):
+        if gp is None:
+            continue
+        out += [
+            f"    mid = np.flatnonzero(p{i}h & ~p{i}l)",
+            "    if mid.size:",
+            "        z = g[mid]",
+            f"        out[mid] += {number(gp['asq'])} * z * np.exp(z * ({number(gp['c1'])} + "
+            f"z * {number(gp['inv4a'])}))",
+        ]
+    out += [
+        "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
+        "    out.imag[g.imag == 0] = 0.0",
+        "    return out",
+        "", "",
+        "_outer_large = _outer",
+    ]
+    return "\n".join(out)
+
+
+class _ExactPieces:
+    """Φ and κ from the un-rewritten form per piece at adaptive mpmath precision: a Gaussian
+    piece by its erf difference (taken as an erfc difference on the side where erfc is
+    small), a polynomial piece by its finite integration-by-parts sum; the precision is
+    raised until two evaluations 20 digits apart agree to 28 digits."""
+
+    def __init__(self, valid):
+        self.kinds = classify(valid)
+        self.pieces = [(sympy.N(p.lo, 80), sympy.N(p.hi, 80)) for p in valid.pieces]
+        self.data = []
+        for kind, d in self.kinds:
+            if kind == "gauss":
+                self.data.append([sympy.N(v, 80) for v in d])
+            else:
+                ders, q = [], d
+                while not q.is_zero:
+                    ders.append(q)
+                    q = q.diff(xi)
+                self.data.append(ders)
+
+    def _value(self, g, dps):
+        with mpmath.workdps(dps):
+            g = mpmath.mpc(g)
+            total = mpmath.mpc(0)
+            for (kind, _), data, (lo, hi) in zip(self.kinds, self.data, self.pieces):
+                lo, hi = mpmath.mpf(str(lo)), mpmath.mpf(str(hi))
+                if kind == "gauss":
+                    A, B, a, c = (mpmath.mpf(str(v)) for v in data)
+                    ra = mpmath.sqrt(a)
+                    tl = ra * (lo - c) + g / (2 * ra)
+                    th = ra * (hi - c) + g / (2 * ra)
+                    if tl.real >= 0:
+                        d = mpmath.erfc(tl) - mpmath.erfc(th)
+                    elif th.real <= 0:
+                        d = mpmath.erfc(-th) - mpmath.erfc(-tl)
+                    else:
+                        d = mpmath.erf(th) - mpmath.erf(tl)
+                    total += (g * A * mpmath.sqrt(mpmath.pi) / (2 * ra)
+                              * mpmath.exp(g * (1 - c) + g * g / (4 * a)) * d)
+                    total += B * (mpmath.exp(g * (1 - lo)) - mpmath.exp(g * (1 - hi)))
+                else:
+                    for k, q in enumerate(data):
+                        f = sympy.lambdify(xi, q.as_expr(), "mpmath")
+                        total += (mpmath.exp(g * (1 - lo)) * f(lo)
+                                  - mpmath.exp(g * (1 - hi)) * f(hi)) / g**k
+            return total
+
+    def phi(self, z, dps=40):
+        while True:
+            v1, v2 = self._value(z, dps), self._value(z, dps + 20)
+            if abs(v1 - v2) <= mpmath.mpf(10) ** -28 * abs(v2):
+                return v2, dps + 20
+            dps *= 2
+
+    def phi_and_kappa(self, z):
+        v, dps = self.phi(z)
+        with mpmath.workdps(dps + 40):
+            h = mpmath.mpf(10) ** -15 * max(1, abs(z))
+            g = mpmath.mpc(z)
+            d = (self._value(g + h, dps + 40) - self._value(g - h, dps + 40)) / (2 * h)
+            return complex(v), float(abs(g * d / v))
+
+
+def panel_width(valid):
+    """Widest Taylor panel of phi_partial: special.PANEL_SIGMAS/√a of the narrowest
+    Gaussian piece (capped at partial.H_MAX by partial.prepare)."""
+    a = max(float(sympy.N(d[2])) for kind, d in classify(valid) if kind == "gauss")
+    return special.PANEL_SIGMAS / a**0.5
+
+
+def prepare(valid, quadrature, symmetric, log, where="<shape>"):
+    """Series about 0 and the per-piece scaled-erfc form outside; checked, or ShapeError."""
+    where = f"{where}: special-function route, several pieces (scaled erfc)"
+    if classify(valid) is None:
+        raise ShapeError(f"{where}: not pieces that are Gaussian or polynomial")
+    pl = plan(valid, where)
+    kinds = [k for k, _ in classify(valid)]
+    log(f"pieces: {', '.join(kinds)}")
+    werr = special._check_table(where)
+    log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
+        f"{werr:.2g} eps")
+    code = runtime_code(pl)
+    ns = {"np": np}
+    exec(code, ns)   # noqa: S102 - the code that will be written
+    outer = ns["_outer"]
+
+    def outer_error(z, phi, dphi):
+        return np.full(np.shape(z), OUTER_ESTIMATE)
+
+    zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
+        f"error {score:.2g} x max(1, kappa) eps")
+    exact = _ExactPieces(valid)
+    rng = np.random.default_rng(2024)
+    mags = np.geomspace(zero.radius, 1e4, 24)
+    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
+    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
+                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    ref = [exact.phi_and_kappa(complex(v)) for v in pts]
+    worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
+    near = pts[np.abs(pts) <= 20]
+    qref = np.array([complex(quadrature.phi(complex(v), dps=30)) for v in near])
+    qk = np.array([exact.phi_and_kappa(complex(v))[1] for v in near])
+    worst = max(worst, _score(outer(near), qref, qk))
+    log(f"self-check against the erf form per piece at adaptive precision (to |gamma| = 1e4) "
+        f"and 30-digit quadrature (|gamma| <= 20): worst error {worst:.2g} x max(1, kappa) eps")
+    if not worst <= BAR:
+        raise ShapeError(f"{where}: misses the accuracy bar ({worst:.3g} > {BAR} x max(1, "
+                         "kappa) eps); not generating it")
+    method = (f"closed form with a special function per piece (scaled erfc, evaluated "
+              f"in-module): moment series for |gamma| < {zero.radius:.3g}; beyond, the erfc "
+              "form per piece, the end values telescoped so that nothing cancels or overflows")
+    meta = {"kind": '"special function"', "route": '"scaled erfc, several pieces"',
+            "pieces": f"({', '.join(repr(k) for k in kinds)},)",
+            "taylor_cells": str(special.GRID * special.GRID_IM),
+            "taylor_degree": str(special.DEGREE)}
+    return Fallback(zero=zero, code=code, method=method, meta=meta)
