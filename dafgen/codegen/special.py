@@ -27,9 +27,10 @@ against mpmath), far above the bar. e and f are evaluated by the generated modul
 for 0 ≤ Re t < 6, |Im t| < 7 by degree-30 Taylor polynomials about the centres
 (i + ½) + (j + ½)i of a unit grid on [0, 6] × [0, 7], coefficients from mpmath at 40 digits
 through the exact recurrence (k+1)e_{k+1} = 2t_c e_k + 2e_{k−1} (conjugate symmetry for
-Im t < 0); elsewhere by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
-D = t + 1/(t + (3/2)/(t + 2/(t + …))),
-f = q/(t + q), q = ½/D (no overflow at any |t|), with fewer terms for larger |t|. Both are
+Im t < 0); elsewhere, for |t| < 7, by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
+D = t + 1/(t + (3/2)/(t + 2/(t + …))), f = q/(t + q), q = ½/D; for |t| ≥ 7 by the
+asymptotic series e = (1 − f)/t, f = Σ_{k≥1} (−1)^{k+1} (2k−1)!! (2t²)^{−k}, with fewer
+terms for larger |t| (cheaper than the fraction: no division per term). Both are
 checked against mpmath here before anything is written; the assembled Φ is self-checked
 against 30-digit quadrature of Eq. (13).
 """
@@ -51,7 +52,11 @@ from dafgen.codegen.symbols import xi
 GRID = 6                 # Taylor cells [i, i+1] x [j, j+1], 0 <= i < GRID, 0 <= j < GRID_IM
 GRID_IM = 7              # (one more row: the continued fraction is slow on the imaginary axis)
 DEGREE = 30              # Taylor degree per cell (radius sqrt(2)/2): <= 1 ulp, checked below
-CF_BANDS = ((12.0, 24), (50.0, 12), (math.inf, 6))   # (|t| below, continued-fraction terms)
+CF_BANDS = ((7.0, 24),)  # (|t| below, continued-fraction terms), outside the Taylor cells
+# beyond: the asymptotic series sqrt(pi) erfcx t = (1/t) sum_k (-1)^k (2k-1)!! w^k, w = 1/(2t^2)
+# (|t| below, terms; measured <= 2.4 eps against mpmath on Re t >= 0, the imaginary axis
+# included: the Stokes correction e^{-|t|^2} is below 1e-21 there)
+ASYMPTOTIC_BANDS = ((8.0, 26), (12.0, 20), (20.0, 13), (50.0, 9), (math.inf, 6))
 MAX_EXPONENT = 600.0     # refuse shapes whose straddle exponent could exceed this
 OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (for the series radius)
 TABLE_DPS = 40
@@ -150,6 +155,13 @@ def erfcx_table():
     return E, F
 
 
+def _tuple(values):
+    """A tuple literal of floats, wrapped within 100 characters (8-space continuation)."""
+    text = "(" + ", ".join(number(v) for v in values) + ("," if len(values) == 1 else "") + ")"
+    lines = textwrap.wrap(text, width=72, break_long_words=False, break_on_hyphens=False)
+    return ("\n" + " " * 17).join(lines)
+
+
 def _row(values):
     """``[...],`` of complex literals, 8-space indented, lines within 100."""
     text = ", ".join(number(complex(v)) for v in values) + ","
@@ -179,7 +191,8 @@ def erfcx_code():
         "", "",
         "def _erfcx_f(t):",
         "    # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for",
-        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}, the Laplace continued fraction elsewhere (NaN",
+        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}; elsewhere the Laplace continued fraction",
+        "    # (|t| < 7) or the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN",
         "    # stays NaN).",
         "    e = np.empty_like(t)",
         "    f = np.empty_like(t)",
@@ -209,12 +222,18 @@ def erfcx_code():
         "        ff[flip] = np.conj(ff[flip])",
         "        e[m] = ee",
         "        f[m] = ff",
-        "    lo = ~near",
+        "    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn",
+        "    a2r = a2[rest]",
     ]
+
+    def band(hi):
+        if hi == math.inf:
+            return ["    m = rest"]
+        return [f"    b = a2r < {number(hi * hi)}", "    m = rest[b]", "    rest = rest[~b]",
+                "    a2r = a2r[~b]"]
+
     for hi, n in CF_BANDS:
-        cond = "lo" if hi == math.inf else f"lo & (a2 < {number(hi * hi)})"
-        out += [
-            f"    m = np.flatnonzero({cond})",
+        out += band(hi) + [
             "    if m.size:",
             "        u = t[m]",
             "        d = u.copy()",
@@ -225,8 +244,20 @@ def erfcx_code():
             "        e[m] = 1.0 / s",
             "        f[m] = q / s",
         ]
-        if hi != math.inf:
-            out.append("        lo[m] = False")
+    for hi, n in ASYMPTOTIC_BANDS:
+        coeffs = [float((-1) ** j * mpmath.fac2(2 * j + 1)) for j in range(n)]
+        out += band(hi) + [
+            "    if m.size:",
+            "        v = 1.0 / t[m]",
+            "        w = 0.5 * v * v",
+            f"        p = np.full(m.shape, {number(coeffs[-1])}, dtype=np.complex128)",
+            f"        for c in {_tuple(coeffs[-2::-1])}:",
+            "            p *= w",
+            "            p += c",
+            "        q = w * p",
+            "        e[m] = (1.0 - q) * v",
+            "        f[m] = q",
+        ]
     out += ["    return e, f"]
     return "\n".join(out)
 
