@@ -120,8 +120,8 @@ def test_narrow_gaussian_phi_meets_the_bar(sigma, scale, tmp_path):
     """σ = b/10 and b/20 (normalised like the library's): the Φ of this route (its series
     about 0 inside the disk, the scaled-erfc code outside, as the module would run them),
     against the exact erf form over the closed left half-plane to |γ| = 1e4, the imaginary
-    axis to 1e150 and the strip 0 ≤ Re γ ≤ 3. (Not a whole module: phi_partial of these
-    shapes still misses the bar through the Taylor panels; see docs/special_functions.md.)"""
+    axis to 1e150 and the strip 0 ≤ Re γ ≤ 3. (The whole generated modules, phi_partial
+    included, are tested in tests/test_special_narrow.py.)"""
     from dafgen.codegen.moments import ShapeQuadrature
 
     path = tmp_path / "narrow.py"

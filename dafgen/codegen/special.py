@@ -46,7 +46,7 @@ import sympy
 from dafgen.codegen.fallback import BAR, EPS, R_S_CANDIDATES, Fallback, _score
 from dafgen.codegen.printer import number
 from dafgen.codegen.safe_expr import ShapeError
-from dafgen.codegen.series import choose_radius
+from dafgen.codegen.series import SCORE_SLACK, choose_radius
 from dafgen.codegen.symbols import xi
 
 GRID = 6                 # Taylor cells [i, i+1] x [j, j+1], 0 <= i < GRID, 0 <= j < GRID_IM
@@ -277,21 +277,29 @@ def runtime_code(consts):
         "    t1 = t0 + _G_RA",
         "    p0 = t0.real >= 0",
         "    p1 = t1.real >= 0",
-        "    e1, f1 = _erfcx_f(np.where(p1, t1, -t1))",
-        "    out = _G_AG1 * np.where(p1, f1 + _G_S1 * e1, f1 - _G_S1 * e1) - _G_R1",
+        "    sg = np.where(p1, 1.0, -1.0)",
+        "    e1, f1 = _erfcx_f(t1 * sg)",
+        "    # AG1*(f1 + S1*e1) (Re t1 >= 0), AG1*(f1 - S1*e1) (else: e1, f1 at -t1)",
+        "    out = (_G_AG1 * _G_S1 * sg) * e1",
+        "    out += _G_AG1 * f1",
+        *(["    out -= _G_R1"] if consts["R1"] else []),
         "    mid = np.flatnonzero(p1 & ~p0)",
         "    if mid.size:",
         "        z = g[mid]",
         "        out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))",
-        "    with np.errstate(over='ignore', invalid='ignore'):",
-        "        need = ~(np.exp(g.real) * _G_B0 <= 8.673617379884035e-19 * np.abs(out))",
+        "    with np.errstate(over='ignore', invalid='ignore', under='ignore'):",
+        "        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot)",
+        "        need = ~(np.exp(2.0 * g.real) * (_G_B0 * _G_B0)",
+        "                 <= 7.52316384526264e-37 * (out.real * out.real + out.imag * out.imag))",
         "    m = np.flatnonzero(need)",
         "    if m.size:",
         "        z = g[m]",
-        "        u = t0[m]",
-        "        q = p0[m]",
-        "        e0, f0 = _erfcx_f(np.where(q, u, -u))",
-        "        end0 = _G_AG0 * np.where(q, _G_S0 * e0 - f0, -(f0 + _G_S0 * e0)) + _G_R0",
+        "        sq = np.where(p0[m], 1.0, -1.0)",
+        "        e0, f0 = _erfcx_f(t0[m] * sq)",
+        "        # AG0*(S0*e0 - f0) (Re t0 >= 0), -AG0*(f0 + S0*e0) (else: e0, f0 at -t0)",
+        "        end0 = (_G_AG0 * _G_S0 * sq) * e0",
+        "        end0 -= _G_AG0 * f0",
+        *(["        end0 += _G_R0"] if consts["R0"] else []),
         "        big = z.real > 700.0",
         "        if big.any():",
         "            with np.errstate(divide='ignore'):",
@@ -398,6 +406,19 @@ def partial_code(consts):
         "            out[m[ok]] = v[ok]",
     ]
     return "\n".join(out)
+
+
+def series_about_zero(quadrature, outer_error, symmetric):
+    """(branch, score) of the moment series about 0: the LARGEST radius of R_S_CANDIDATES
+    whose estimated error is within SCORE_SLACK of the best (choose_radius takes the
+    smallest, right where the outer formula is cheap; here one outer value costs ~6 series
+    values, so a wider disk is faster at no cost in accuracy: library gaussian, radius
+    7.66 instead of 2, estimate 4.4 instead of 4.2 x max(1, kappa) eps)."""
+    _, _, table = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    best = min(max(s, o) for _, s, o in table)
+    radius = max(r for r, s, o in table if max(s, o) <= SCORE_SLACK * best)
+    zero, score, _ = choose_radius(quadrature, 0, [radius], outer_error, symmetric)
+    return zero, score
 
 
 def _check_table(where):
@@ -532,7 +553,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     def outer_error(z, phi, dphi):
         return np.full(np.shape(z), OUTER_ESTIMATE)
 
-    zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    zero, score = series_about_zero(quadrature, outer_error, symmetric)
     log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
         f"error {score:.2g} x max(1, kappa) eps")
 

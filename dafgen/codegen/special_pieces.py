@@ -45,10 +45,9 @@ import numpy as np
 import sympy
 
 from dafgen.codegen import special
-from dafgen.codegen.fallback import BAR, R_S_CANDIDATES, Fallback, _score
+from dafgen.codegen.fallback import BAR, Fallback, _score
 from dafgen.codegen.printer import number
 from dafgen.codegen.safe_expr import ShapeError
-from dafgen.codegen.series import choose_radius
 from dafgen.codegen.symbols import xi
 
 OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (series radius)
@@ -309,7 +308,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     def outer_error(z, phi, dphi):
         return np.full(np.shape(z), OUTER_ESTIMATE)
 
-    zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    zero, score = special.series_about_zero(quadrature, outer_error, symmetric)
     log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
         f"error {score:.2g} x max(1, kappa) eps")
     exact = _ExactPieces(valid)
