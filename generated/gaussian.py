@@ -11,7 +11,8 @@ Pothole dynamic amplification factor, Eq. (13) of Pesterev et al.::
     Phi(gamma) = gamma * Integral(exp(gamma*(1 - xi)) * r(xi), (xi, 0, 1)),  gamma = lambda*b/v
 
 Method: closed form with a special function (scaled erfc, evaluated in-module): moment series
-for |gamma| < 2; beyond, the erfc form rewritten so that nothing cancels or overflows.
+for |gamma| < 7.66; beyond, the erfc form rewritten so that nothing cancels or
+overflows.
 
 Partial DAF (the force during the passage), 0 <= s <= 1::
 
@@ -45,8 +46,8 @@ EXPRESSION = "(-exp(-25/8) + exp(-25*(xi - 1/2)**2/2))/(1 - exp(-25/8))"
 CLOSED_FORM = None
 METHOD = (
     "closed form with a special function (scaled erfc, evaluated in-module): moment s"
-    "eries for |gamma| < 2; beyond, the erfc form rewritten so that nothing cancels o"
-    "r overflows"
+    "eries for |gamma| < 7.66; beyond, the erfc form rewritten so that nothing cancel"
+    "s or overflows"
 )
 REMOVABLE_POINTS = (
 )
@@ -54,8 +55,8 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 2.0,
-        "terms": 9,
+        "radius": 7.662373699114575,
+        "terms": 16,
         "variable": "h**2",
     },
     {
@@ -241,7 +242,11 @@ def _series_0_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 8.868206683889712e-13 * x
+    t = 1.1529723233589277e-18 * x
+    t += 1.154284013603354e-15
+    t *= x
+    t += 8.868206683889712e-13
+    t *= x
     t += 5.027836085373847e-10
     t *= x
     t += 1.9949633309440687e-07
@@ -258,7 +263,15 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 1.1529723233589277e-18 * x
+    t = 1.370806992626011e-31 * x
+    t += 3.0849936856264107e-28
+    t *= x
+    t += 5.831628547828278e-25
+    t *= x
+    t += 9.109399984505515e-22
+    t *= x
+    t += 1.1529723233589277e-18
+    t *= x
     t += 1.154284013603354e-15
     t *= x
     t += 8.868206683889712e-13
@@ -279,7 +292,21 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 9.109399984505515e-22 * x
+    t = 1.1971824995506819e-45 * x
+    t += 4.8016443372538324e-42
+    t *= x
+    t += 1.6914996946193013e-38
+    t *= x
+    t += 5.18731472799333e-35
+    t *= x
+    t += 1.370806992626011e-31
+    t *= x
+    t += 3.0849936856264107e-28
+    t *= x
+    t += 5.831628547828278e-25
+    t *= x
+    t += 9.109399984505515e-22
+    t *= x
     t += 1.1529723233589277e-18
     t *= x
     t += 1.154284013603354e-15
@@ -1624,23 +1651,12 @@ _ERFCX_P = np.array([
     ],
 ])
 _ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range(6) for j in range(7)])
-_G_A = 1.045956103910514
-_G_AG0 = 0.045956103910514086
-_G_AG1 = 0.045956103910514086
-_G_R0 = 0.0
-_G_R1 = 0.0
-_G_RA = 3.5355339059327378
-_G_S0 = 1.7677669529663689
-_G_S1 = 1.7677669529663689
-_G_C1 = 0.5
-_G_INV4A = 0.02
-_G_ASQ = 0.5243646288169951
-_G_B0 = 0.4718115892769936
 
 
 def _erfcx_f(t):
     # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for
-    # Re(t) < 6, |Im(t)| < 7, the Laplace continued fraction elsewhere (NaN
+    # Re(t) < 6, |Im(t)| < 7; elsewhere the Laplace continued fraction
+    # (|t| < 7) or the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN
     # stays NaN).
     e = np.empty_like(t)
     f = np.empty_like(t)
@@ -1669,8 +1685,12 @@ def _erfcx_f(t):
         ff[flip] = np.conj(ff[flip])
         e[m] = ee
         f[m] = ff
-    lo = ~near
-    m = np.flatnonzero(lo & (a2 < 144.0))
+    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn
+    a2r = a2[rest]
+    b = a2r < 49.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
         u = t[m]
         d = u.copy()
@@ -1680,29 +1700,98 @@ def _erfcx_f(t):
         s = u + q
         e[m] = 1.0 / s
         f[m] = q / s
-        lo[m] = False
-    m = np.flatnonzero(lo & (a2 < 2500.0))
+    b = a2r < 64.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
-        u = t[m]
-        d = u.copy()
-        for k in range(12, 2, -1):
-            d = u + (0.5 * k) / d
-        q = 0.5 / (u + 1.0 / d)
-        s = u + q
-        e[m] = 1.0 / s
-        f[m] = q / s
-        lo[m] = False
-    m = np.flatnonzero(lo)
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -2.980227913743311e+33, dtype=np.complex128)
+        for c in (5.843584144594727e+31, -1.1925681927744342e+30, 2.5373791335626256e+28,
+                 -5.638620296805835e+26, 1.3113070457687988e+25, -3.1983098677287775e+23,
+                 8.200794532637892e+21, -2.2164309547669976e+20, 6.33265987076285e+18,
+                 -1.9189878396251062e+17, 6190283353629375.0, -213458046676875.0,
+                 7905853580625.0, -316234143225.0, 13749310575.0, -654729075.0,
+                 34459425.0, -2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0,
+                 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 144.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
-        u = t[m]
-        d = u.copy()
-        for k in range(6, 2, -1):
-            d = u + (0.5 * k) / d
-        q = 0.5 / (u + 1.0 / d)
-        s = u + q
-        e[m] = 1.0 / s
-        f[m] = q / s
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -3.1983098677287775e+23, dtype=np.complex128)
+        for c in (8.200794532637892e+21, -2.2164309547669976e+20, 6.33265987076285e+18,
+                 -1.9189878396251062e+17, 6190283353629375.0, -213458046676875.0,
+                 7905853580625.0, -316234143225.0, 13749310575.0, -654729075.0,
+                 34459425.0, -2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0,
+                 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 400.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, 7905853580625.0, dtype=np.complex128)
+        for c in (-316234143225.0, 13749310575.0, -654729075.0, 34459425.0, -2027025.0,
+                 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 2500.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, 34459425.0, dtype=np.complex128)
+        for c in (-2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    m = rest
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -10395.0, dtype=np.complex128)
+        for c in (945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
     return e, f
+
+_G_A = 1.045956103910514
+_G_AG0 = 0.045956103910514086
+_G_AG1 = 0.045956103910514086
+_G_R0 = 0.0
+_G_R1 = 0.0
+_G_RA = 3.5355339059327378
+_G_S0 = 1.7677669529663689
+_G_S1 = 1.7677669529663689
+_G_C1 = 0.5
+_G_INV4A = 0.02
+_G_ASQ = 0.5243646288169951
+_G_B0 = 0.4718115892769936
 
 
 def _gauss(g):
@@ -1713,21 +1802,27 @@ def _gauss(g):
     t1 = t0 + _G_RA
     p0 = t0.real >= 0
     p1 = t1.real >= 0
-    e1, f1 = _erfcx_f(np.where(p1, t1, -t1))
-    out = _G_AG1 * np.where(p1, f1 + _G_S1 * e1, f1 - _G_S1 * e1) - _G_R1
+    sg = np.where(p1, 1.0, -1.0)
+    e1, f1 = _erfcx_f(t1 * sg)
+    # AG1*(f1 + S1*e1) (Re t1 >= 0), AG1*(f1 - S1*e1) (else: e1, f1 at -t1)
+    out = (_G_AG1 * _G_S1 * sg) * e1
+    out += _G_AG1 * f1
     mid = np.flatnonzero(p1 & ~p0)
     if mid.size:
         z = g[mid]
         out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))
-    with np.errstate(over='ignore', invalid='ignore'):
-        need = ~(np.exp(g.real) * _G_B0 <= 8.673617379884035e-19 * np.abs(out))
+    with np.errstate(over='ignore', invalid='ignore', under='ignore'):
+        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot)
+        need = ~(np.exp(2.0 * g.real) * (_G_B0 * _G_B0)
+                 <= 7.52316384526264e-37 * (out.real * out.real + out.imag * out.imag))
     m = np.flatnonzero(need)
     if m.size:
         z = g[m]
-        u = t0[m]
-        q = p0[m]
-        e0, f0 = _erfcx_f(np.where(q, u, -u))
-        end0 = _G_AG0 * np.where(q, _G_S0 * e0 - f0, -(f0 + _G_S0 * e0)) + _G_R0
+        sq = np.where(p0[m], 1.0, -1.0)
+        e0, f0 = _erfcx_f(t0[m] * sq)
+        # AG0*(S0*e0 - f0) (Re t0 >= 0), -AG0*(f0 + S0*e0) (else: e0, f0 at -t0)
+        end0 = (_G_AG0 * _G_S0 * sq) * e0
+        end0 -= _G_AG0 * f0
         big = z.real > 700.0
         if big.any():
             with np.errstate(divide='ignore'):
@@ -1748,21 +1843,87 @@ def _outer(g):
 _outer_large = _outer
 
 
+_G_CC = 0.5
+_G_AA = 12.5
+_G_BB = -0.045956103910514086
+_G_LO = 0.25
+_G_HI = 0.75
+_PP_K = 2.0   # closed form where sum |terms| <= _PP_K*max(1, kappa_s)|Phi|
+
+
+def _pp_closed(g, x):
+    # (Phi(gamma, s), sum of the magnitudes of its terms, r(s)) by the scaled erfc form
+    # with upper limit s (dafgen/codegen/special.py, partial_code), 0 < s < 1,
+    # Re(g*s) <= 600.
+    t0 = g * (0.5 / _G_RA) - _G_S0
+    ts = t0 + _G_RA * x
+    sg = _G_RA * x - _G_S0
+    d = x - _G_CC
+    ag = _G_A * np.exp(-_G_AA * d * d)
+    rs = ag + _G_BB
+    lo = np.flatnonzero(x < _G_LO)
+    if lo.size:
+        u = x[lo]
+        x0 = _G_AA * u * (2.0 * _G_CC - u)
+        ag[lo] = _G_AG0 * np.exp(x0)
+        rs[lo] = _G_R0 + _G_AG0 * np.expm1(x0)
+    hi = np.flatnonzero(x > _G_HI)
+    if hi.size:
+        u = x[hi]
+        x1 = _G_AA * (1.0 - u) * (1.0 + u - 2.0 * _G_CC)
+        ag[hi] = _G_AG1 * np.exp(x1)
+        rs[hi] = _G_R1 + _G_AG1 * np.expm1(x1)
+    p0 = t0.real >= 0
+    p1 = ts.real >= 0
+    e1, f1 = _erfcx_f(np.where(p1, ts, -ts))
+    se = sg * e1
+    out = ag * np.where(p1, f1 + se, f1 - se) - rs
+    size = np.abs(ag) * (np.abs(f1) + np.abs(se)) + np.abs(rs)
+    mid = np.flatnonzero(p1 & ~p0)
+    if mid.size:
+        z = g[mid]
+        v = _G_ASQ * z * np.exp(z * (d[mid] + z * _G_INV4A))
+        out[mid] += v
+        size[mid] += np.abs(v)
+    e0, f0 = _erfcx_f(np.where(p0, t0, -t0))
+    s0e = _G_S0 * e0
+    w = np.exp(g * x)
+    out += w * (_G_AG0 * np.where(p0, s0e - f0, -(f0 + s0e)) + _G_R0)
+    size += np.abs(w) * (abs(_G_AG0) * (np.abs(f0) + np.abs(s0e)) + abs(_G_R0))
+    return out, size, rs
+
+
+def _pp_refine(g, x, out):
+    # phi_partial's values (1-d pairs g, x; out written in place) replaced by the closed
+    # form where its terms do not cancel (size <= _PP_K * |value|); s = 0 and s = 1
+    # (phi itself) and non-finite or zero gamma are left as they are.
+    with np.errstate(all='ignore'):
+        m = np.flatnonzero((x > 0.0) & (x < 1.0) & (g != 0) & np.isfinite(g)
+                           & (g.real * x <= 600.0))
+        if m.size:
+            v, size, rs = _pp_closed(g[m], x[m])
+            # err ~ 2.2 eps * size/|Phi| against the bar 8 eps * max(1, kappa), and
+            # kappa >= kappa_s = |s*gamma*(Phi + r(s))/Phi| (dPhi/ds = gamma*(Phi + r))
+            ks = np.abs(x[m] * g[m] * (v + rs))
+            ok = size <= _PP_K * np.maximum(np.abs(v), ks)
+            out[m[ok]] = v[ok]
+
+
 
 
 def _phi_block(flat, out):
     # phi on a 1-d block: each branch on the values that belong to it (take/put).
     a2 = flat.real * flat.real + flat.imag * flat.imag
-    below = a2 < 0.0625
+    below = a2 < 0.9173745422637933
     idx = np.flatnonzero(below)
     if idx.size:
         np.put(out, idx, _series_0_0(np.take(flat, idx)))
-    inside = a2 < 1.0
+    inside = a2 < 14.677992676220693
     idx = np.flatnonzero(inside & ~below)
     below = inside
     if idx.size:
         np.put(out, idx, _series_0_1(np.take(flat, idx)))
-    inside = a2 < 4.0
+    inside = a2 < 58.71197070488277
     idx = np.flatnonzero(inside & ~below)
     below = inside
     if idx.size:
@@ -2272,6 +2433,7 @@ def phi_partial(gamma, s):
         one = np.flatnonzero(xs == 1.0)
         if one.size:   # Phi(gamma, 1) = phi(gamma) exactly: phi itself, on these gammas
             out[one] = phi(gb[one])
+        _pp_refine(gb, xs, out)
         out = out.reshape(shape)
         return out[()] if out.ndim == 0 else out
     out = np.empty(xs.size, dtype=np.complex128)
@@ -2296,6 +2458,7 @@ def phi_partial(gamma, s):
             for start in range(0, xs.size, _BLOCK):
                 sl = slice(start, start + _BLOCK)
                 _partial_block(gb[sl], xs[sl], None, out[sl])
+        _pp_refine(gb, xs, out)
     if odd_g.any():
         where = np.flatnonzero(np.broadcast_to(odd_g, shape).reshape(-1))
         g_odd = np.broadcast_to(g_in, shape).reshape(-1)[where]
