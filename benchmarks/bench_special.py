@@ -8,6 +8,8 @@ Run from the repository root:  python benchmarks/bench_special.py [--points 1000
 * throughput on the DAF benchmark's distribution (bench_daf.py: |γ| log-uniform in
   [1e-3, 1e3], angles over the closed left half-plane), as ratios to one ``np.exp`` on
   the same array measured in this same run (goal ≤ 4×), best of 5, alternated;
+* the same ratios for the narrow and several-piece shapes of tests/data/narrow_generated
+  (issue 13: σ = b/10, b/20 dips, flat-bottomed pothole with Gaussian edges);
 * accuracy: worst err / (8·max(1, κ)·ε) (units of the bar; ≤ 1 passes) on the stress set
   of tests/stress.py against the exact erf form of tests/reference.py (mpmath, adaptive
   precision, shares no code with the generator).
@@ -81,6 +83,20 @@ def main():
         print(f"  {k:6s} " + "  ".join(f"{r:5.2f}" for r in v) + f"   (min {min(v):.2f})")
     print("  speed-up after/before per round: " + "  ".join(
         f"{b / a:4.2f}" for b, a in zip(ratios["before"], ratios["after"])))
+
+    narrow = sorted((ROOT / "tests" / "data" / "narrow_generated").glob("[a-z]*.py"))
+    if narrow:
+        mods = [(p.stem, _load(p, f"narrow_{p.stem}")) for p in narrow]
+        print("\nnarrow and several-piece shapes (tests/data/narrow_generated), x one np.exp "
+              "(3 rounds, best of 5 each):")
+        rows = {name: [] for name, _ in mods}
+        for _ in range(3):
+            t_exp = best_time(np.exp, g)
+            for name, mod in mods:
+                rows[name].append(best_time(mod.phi, g) / t_exp)
+        for name, v in rows.items():
+            print(f"  {name:18s} " + "  ".join(f"{r:5.2f}" for r in v) + f"   (min {min(v):.2f})")
+    print()
 
     ref = GaussianReference("0.2")
     for label, mod in (("before", before), ("after", after)):
