@@ -433,6 +433,11 @@ def _check_table(where):
     th[2::7] = 0.0
     t = r * np.exp(1j * th)
     t.real = np.maximum(t.real, 0.0)
+    # the cell corners, where the Taylor remainder is largest (|h| = sqrt(2)/2): degree 26
+    # passed the random points at 2.5 eps but is 7.6 eps off there; degree 30 is 2.8
+    corner = np.array([complex(i + di, j + dj) for i in range(GRID) for j in range(GRID_IM)
+                       for di in (1e-12, 1 - 1e-12) for dj in (1e-12, 1 - 1e-12)])
+    t = np.concatenate([t, corner, np.conj(corner)])
     edge = rng.uniform(0, GRID_IM, 40)       # both sides of the cell/fraction seams
     t = np.concatenate([t, GRID * (1 - 1e-12) + 1j * edge, GRID * (1 + 1e-12) + 1j * edge,
                         edge * 6 / 7 + 1j * GRID_IM * (1 - 1e-12),
