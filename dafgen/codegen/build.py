@@ -222,7 +222,8 @@ def build(source, rel_source, log=print, gates=True):
         fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
         narrow = route.panel_width(valid) if route in (special, special_pieces) else None
         pp = _partial(valid, source, say, algebraic=route is fallback, h_max=narrow)
-        pp.context["refine"] = route is special   # closed-form phi_partial where it holds
+        # closed-form phi_partial where it holds (narrow Gaussian pieces)
+        pp.context["refine"] = route is special and special.wants_refine(valid)
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],
                        fb.meta, scalar_path=False, pp=pp.context)
         if gates:

@@ -119,6 +119,15 @@ def gaussian_piece(r):
 
 
 PANEL_SIGMAS = 0.9   # phi_partial's Taylor panels: widest panel 0.9/sqrt(a) (~1.3 sigma)
+REFINE_A = 20        # phi_partial's closed-form refinement for a > REFINE_A (sigma < 0.158 b)
+
+
+def wants_refine(valid):
+    """True when phi_partial gets the closed form where it holds (``_pp_refine``): narrow
+    Gaussians, a > REFINE_A. The panels' loss grows like e^{a(s-c)^2} against κ_s ~ 2a s|s-c|
+    (worst 11 x the bar unit at a = 50; 1.3 at the library's a = 12.5, where the refinement
+    would only cost time: phi_partial 1.4-2.2 x slower on the bench layouts)."""
+    return float(sympy.N(gaussian_parts(valid)[2])) > REFINE_A
 
 
 def panel_width(valid):
@@ -550,7 +559,9 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     werr = _check_table(where)
     log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
         f"{werr:.2g} eps")
-    code = runtime_code(consts) + "\n" + partial_code(consts)
+    code = runtime_code(consts)
+    if wants_refine(valid):      # phi_partial's closed form (build.py wires the call)
+        code += "\n" + partial_code(consts)
     ns = {"np": np}
     exec(code, ns)   # noqa: S102 - the code that will be written
     outer = ns["_outer"]
