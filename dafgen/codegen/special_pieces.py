@@ -158,7 +158,7 @@ def runtime_code(pl):
         "def _outer(g):",
         "    # Phi = r(0) e^g - r(1) + sum_j e^(g(1 - x_j)) C_j(g) + straddles (module docstring",
         "    # of dafgen/codegen/special_pieces.py); Re(g(1 - x_j)) > 700 in logarithms.",
-        "    u = 1.0 / g",
+        *(["    u = 1.0 / g"] if any(any(b["poly"]) for b in pl["bps"]) else []),
         f"    out = np.full(g.shape, {r1}, dtype=np.complex128)",
     ]
     if pl["r0"]:
