@@ -27,7 +27,7 @@ SHAPES = (
 MANIFEST = {
     "circular_arc.py": "160a19bd3128bb73accc264fd825f703",
     "cosine.py": "cd0a3e6573a15ccf71e1b5504fae1c47",
-    "gaussian.py": "65effc3eae203f94344dabfa56281f06",
+    "gaussian.py": "b3316cd993a03460ab11c051796c175e",
     "half_sine.py": "cd859e405e5566bed3bd023f4a05bc47",
     "poly2.py": "375dd762a5439406ed5a881a1114229c",
     "poly4.py": "cc0f310638b9defebb1ee65b89073244",

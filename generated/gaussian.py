@@ -1843,72 +1843,6 @@ def _outer(g):
 _outer_large = _outer
 
 
-_G_CC = 0.5
-_G_AA = 12.5
-_G_BB = -0.045956103910514086
-_G_LO = 0.25
-_G_HI = 0.75
-_PP_K = 2.0   # closed form where sum |terms| <= _PP_K*max(1, kappa_s)|Phi|
-
-
-def _pp_closed(g, x):
-    # (Phi(gamma, s), sum of the magnitudes of its terms, r(s)) by the scaled erfc form
-    # with upper limit s (dafgen/codegen/special.py, partial_code), 0 < s < 1,
-    # Re(g*s) <= 600.
-    t0 = g * (0.5 / _G_RA) - _G_S0
-    ts = t0 + _G_RA * x
-    sg = _G_RA * x - _G_S0
-    d = x - _G_CC
-    ag = _G_A * np.exp(-_G_AA * d * d)
-    rs = ag + _G_BB
-    lo = np.flatnonzero(x < _G_LO)
-    if lo.size:
-        u = x[lo]
-        x0 = _G_AA * u * (2.0 * _G_CC - u)
-        ag[lo] = _G_AG0 * np.exp(x0)
-        rs[lo] = _G_R0 + _G_AG0 * np.expm1(x0)
-    hi = np.flatnonzero(x > _G_HI)
-    if hi.size:
-        u = x[hi]
-        x1 = _G_AA * (1.0 - u) * (1.0 + u - 2.0 * _G_CC)
-        ag[hi] = _G_AG1 * np.exp(x1)
-        rs[hi] = _G_R1 + _G_AG1 * np.expm1(x1)
-    p0 = t0.real >= 0
-    p1 = ts.real >= 0
-    e1, f1 = _erfcx_f(np.where(p1, ts, -ts))
-    se = sg * e1
-    out = ag * np.where(p1, f1 + se, f1 - se) - rs
-    size = np.abs(ag) * (np.abs(f1) + np.abs(se)) + np.abs(rs)
-    mid = np.flatnonzero(p1 & ~p0)
-    if mid.size:
-        z = g[mid]
-        v = _G_ASQ * z * np.exp(z * (d[mid] + z * _G_INV4A))
-        out[mid] += v
-        size[mid] += np.abs(v)
-    e0, f0 = _erfcx_f(np.where(p0, t0, -t0))
-    s0e = _G_S0 * e0
-    w = np.exp(g * x)
-    out += w * (_G_AG0 * np.where(p0, s0e - f0, -(f0 + s0e)) + _G_R0)
-    size += np.abs(w) * (abs(_G_AG0) * (np.abs(f0) + np.abs(s0e)) + abs(_G_R0))
-    return out, size, rs
-
-
-def _pp_refine(g, x, out):
-    # phi_partial's values (1-d pairs g, x; out written in place) replaced by the closed
-    # form where its terms do not cancel (size <= _PP_K * |value|); s = 0 and s = 1
-    # (phi itself) and non-finite or zero gamma are left as they are.
-    with np.errstate(all='ignore'):
-        m = np.flatnonzero((x > 0.0) & (x < 1.0) & (g != 0) & np.isfinite(g)
-                           & (g.real * x <= 600.0))
-        if m.size:
-            v, size, rs = _pp_closed(g[m], x[m])
-            # err ~ 2.2 eps * size/|Phi| against the bar 8 eps * max(1, kappa), and
-            # kappa >= kappa_s = |s*gamma*(Phi + r(s))/Phi| (dPhi/ds = gamma*(Phi + r))
-            ks = np.abs(x[m] * g[m] * (v + rs))
-            ok = size <= _PP_K * np.maximum(np.abs(v), ks)
-            out[m[ok]] = v[ok]
-
-
 
 
 def _phi_block(flat, out):
@@ -2433,7 +2367,6 @@ def phi_partial(gamma, s):
         one = np.flatnonzero(xs == 1.0)
         if one.size:   # Phi(gamma, 1) = phi(gamma) exactly: phi itself, on these gammas
             out[one] = phi(gb[one])
-        _pp_refine(gb, xs, out)
         out = out.reshape(shape)
         return out[()] if out.ndim == 0 else out
     out = np.empty(xs.size, dtype=np.complex128)
@@ -2458,7 +2391,6 @@ def phi_partial(gamma, s):
             for start in range(0, xs.size, _BLOCK):
                 sl = slice(start, start + _BLOCK)
                 _partial_block(gb[sl], xs[sl], None, out[sl])
-        _pp_refine(gb, xs, out)
     if odd_g.any():
         where = np.flatnonzero(np.broadcast_to(odd_g, shape).reshape(-1))
         g_odd = np.broadcast_to(g_in, shape).reshape(-1)[where]

@@ -13,6 +13,7 @@ adaptive precision). Bar: |error| ≤ 8·ε·max(1, κ_γ, κ_s)·|Φ| (κ_γ fo
 
 import importlib.util
 import math
+import shutil
 import subprocess
 import sys
 
@@ -171,3 +172,11 @@ def test_cached_references_recomputed(name):
             want, _ = gr.phi_and_kappa(complex(g[i]))
             assert abs(want - ref[i]) <= 1e-22 * abs(want), (g[i], want, ref[i])
     assert DATA.exists()
+
+
+@pytest.mark.skipif(shutil.which("ruff") is None, reason="ruff is not installed")
+def test_generated_narrow_modules_are_lint_clean():
+    res = subprocess.run([shutil.which("ruff"), "check", "--config",
+                          str(SHAPE_DIR.parents[2] / "pyproject.toml"), str(GEN_DIR)],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout
