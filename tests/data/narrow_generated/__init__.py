@@ -19,7 +19,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "85faaff7539afb87789ca41cec55e819",
+    "flat_gauss_edges.py": "b0510c814bb9b94a91b31cc43677dfe9",
     "gaussian_b10.py": "34a8026a6708d3965e73fbc7fca26f9c",
     "gaussian_b20.py": "88614fcc28d69b9f19581d71b8367929",
 }

@@ -1789,7 +1789,6 @@ def _gend(g, half, sig, ag):
 def _outer(g):
     # Phi = r(0) e^g - r(1) + sum_j e^(g(1 - x_j)) C_j(g) + straddles (module docstring
     # of dafgen/codegen/special_pieces.py); Re(g(1 - x_j)) > 700 in logarithms.
-    u = 1.0 / g
     out = np.full(g.shape, 0.0, dtype=np.complex128)
     vr, p0l = _gend(g, 0.07071067811865475, -1.7677669529663689, 0.045956103910514086)
     c0 = - vr
