@@ -11,7 +11,8 @@ Pothole dynamic amplification factor, Eq. (13) of Pesterev et al.::
     Phi(gamma) = gamma * Integral(exp(gamma*(1 - xi)) * r(xi), (xi, 0, 1)),  gamma = lambda*b/v
 
 Method: closed form with a special function (scaled erfc, evaluated in-module): moment series
-for |gamma| < 2; beyond, the erfc form rewritten so that nothing cancels or overflows.
+for |gamma| < 7.66; beyond, the erfc form rewritten so that nothing cancels or
+overflows.
 
 Partial DAF (the force during the passage), 0 <= s <= 1::
 
@@ -45,8 +46,8 @@ EXPRESSION = "(-exp(-25/8) + exp(-25*(xi - 1/2)**2/2))/(1 - exp(-25/8))"
 CLOSED_FORM = None
 METHOD = (
     "closed form with a special function (scaled erfc, evaluated in-module): moment s"
-    "eries for |gamma| < 2; beyond, the erfc form rewritten so that nothing cancels o"
-    "r overflows"
+    "eries for |gamma| < 7.66; beyond, the erfc form rewritten so that nothing cancel"
+    "s or overflows"
 )
 REMOVABLE_POINTS = (
 )
@@ -54,8 +55,8 @@ BRANCHES = (
     {
         "kind": "series",
         "center": 0.0,
-        "radius": 2.0,
-        "terms": 9,
+        "radius": 7.662373699114575,
+        "terms": 16,
         "variable": "h**2",
     },
     {
@@ -241,7 +242,11 @@ def _series_0_0(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 8.868206683889712e-13 * x
+    t = 1.1529723233589277e-18 * x
+    t += 1.154284013603354e-15
+    t *= x
+    t += 8.868206683889712e-13
+    t *= x
     t += 5.027836085373847e-10
     t *= x
     t += 1.9949633309440687e-07
@@ -258,7 +263,15 @@ def _series_0_1(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 1.1529723233589277e-18 * x
+    t = 1.370806992626011e-31 * x
+    t += 3.0849936856264107e-28
+    t *= x
+    t += 5.831628547828278e-25
+    t *= x
+    t += 9.109399984505515e-22
+    t *= x
+    t += 1.1529723233589277e-18
+    t *= x
     t += 1.154284013603354e-15
     t *= x
     t += 8.868206683889712e-13
@@ -279,7 +292,21 @@ def _series_0_2(g):
     # Series about gamma = 0.0: Phi = gamma * exp(h/2) * T(h), h = gamma - center.
     h = g
     x = h * h
-    t = 9.109399984505515e-22 * x
+    t = 1.1971824995506819e-45 * x
+    t += 4.8016443372538324e-42
+    t *= x
+    t += 1.6914996946193013e-38
+    t *= x
+    t += 5.18731472799333e-35
+    t *= x
+    t += 1.370806992626011e-31
+    t *= x
+    t += 3.0849936856264107e-28
+    t *= x
+    t += 5.831628547828278e-25
+    t *= x
+    t += 9.109399984505515e-22
+    t *= x
     t += 1.1529723233589277e-18
     t *= x
     t += 1.154284013603354e-15
@@ -1624,23 +1651,12 @@ _ERFCX_P = np.array([
     ],
 ])
 _ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range(6) for j in range(7)])
-_G_A = 1.045956103910514
-_G_AG0 = 0.045956103910514086
-_G_AG1 = 0.045956103910514086
-_G_R0 = 0.0
-_G_R1 = 0.0
-_G_RA = 3.5355339059327378
-_G_S0 = 1.7677669529663689
-_G_S1 = 1.7677669529663689
-_G_C1 = 0.5
-_G_INV4A = 0.02
-_G_ASQ = 0.5243646288169951
-_G_B0 = 0.4718115892769936
 
 
 def _erfcx_f(t):
     # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for
-    # Re(t) < 6, |Im(t)| < 7, the Laplace continued fraction elsewhere (NaN
+    # Re(t) < 6, |Im(t)| < 7; elsewhere the Laplace continued fraction
+    # (|t| < 7) or the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN
     # stays NaN).
     e = np.empty_like(t)
     f = np.empty_like(t)
@@ -1669,8 +1685,12 @@ def _erfcx_f(t):
         ff[flip] = np.conj(ff[flip])
         e[m] = ee
         f[m] = ff
-    lo = ~near
-    m = np.flatnonzero(lo & (a2 < 144.0))
+    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn
+    a2r = a2[rest]
+    b = a2r < 49.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
         u = t[m]
         d = u.copy()
@@ -1680,29 +1700,98 @@ def _erfcx_f(t):
         s = u + q
         e[m] = 1.0 / s
         f[m] = q / s
-        lo[m] = False
-    m = np.flatnonzero(lo & (a2 < 2500.0))
+    b = a2r < 64.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
-        u = t[m]
-        d = u.copy()
-        for k in range(12, 2, -1):
-            d = u + (0.5 * k) / d
-        q = 0.5 / (u + 1.0 / d)
-        s = u + q
-        e[m] = 1.0 / s
-        f[m] = q / s
-        lo[m] = False
-    m = np.flatnonzero(lo)
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -2.980227913743311e+33, dtype=np.complex128)
+        for c in (5.843584144594727e+31, -1.1925681927744342e+30, 2.5373791335626256e+28,
+                 -5.638620296805835e+26, 1.3113070457687988e+25, -3.1983098677287775e+23,
+                 8.200794532637892e+21, -2.2164309547669976e+20, 6.33265987076285e+18,
+                 -1.9189878396251062e+17, 6190283353629375.0, -213458046676875.0,
+                 7905853580625.0, -316234143225.0, 13749310575.0, -654729075.0,
+                 34459425.0, -2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0,
+                 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 144.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
     if m.size:
-        u = t[m]
-        d = u.copy()
-        for k in range(6, 2, -1):
-            d = u + (0.5 * k) / d
-        q = 0.5 / (u + 1.0 / d)
-        s = u + q
-        e[m] = 1.0 / s
-        f[m] = q / s
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -3.1983098677287775e+23, dtype=np.complex128)
+        for c in (8.200794532637892e+21, -2.2164309547669976e+20, 6.33265987076285e+18,
+                 -1.9189878396251062e+17, 6190283353629375.0, -213458046676875.0,
+                 7905853580625.0, -316234143225.0, 13749310575.0, -654729075.0,
+                 34459425.0, -2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0,
+                 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 400.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, 7905853580625.0, dtype=np.complex128)
+        for c in (-316234143225.0, 13749310575.0, -654729075.0, 34459425.0, -2027025.0,
+                 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    b = a2r < 2500.0
+    m = rest[b]
+    rest = rest[~b]
+    a2r = a2r[~b]
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, 34459425.0, dtype=np.complex128)
+        for c in (-2027025.0, 135135.0, -10395.0, 945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
+    m = rest
+    if m.size:
+        v = 1.0 / t[m]
+        w = 0.5 * v * v
+        p = np.full(m.shape, -10395.0, dtype=np.complex128)
+        for c in (945.0, -105.0, 15.0, -3.0, 1.0):
+            p *= w
+            p += c
+        q = w * p
+        e[m] = (1.0 - q) * v
+        f[m] = q
     return e, f
+
+_G_A = 1.045956103910514
+_G_AG0 = 0.045956103910514086
+_G_AG1 = 0.045956103910514086
+_G_R0 = 0.0
+_G_R1 = 0.0
+_G_RA = 3.5355339059327378
+_G_S0 = 1.7677669529663689
+_G_S1 = 1.7677669529663689
+_G_C1 = 0.5
+_G_INV4A = 0.02
+_G_ASQ = 0.5243646288169951
+_G_B0 = 0.4718115892769936
 
 
 def _gauss(g):
@@ -1713,21 +1802,27 @@ def _gauss(g):
     t1 = t0 + _G_RA
     p0 = t0.real >= 0
     p1 = t1.real >= 0
-    e1, f1 = _erfcx_f(np.where(p1, t1, -t1))
-    out = _G_AG1 * np.where(p1, f1 + _G_S1 * e1, f1 - _G_S1 * e1) - _G_R1
+    sg = np.where(p1, 1.0, -1.0)
+    e1, f1 = _erfcx_f(t1 * sg)
+    # AG1*(f1 + S1*e1) (Re t1 >= 0), AG1*(f1 - S1*e1) (else: e1, f1 at -t1)
+    out = (_G_AG1 * _G_S1 * sg) * e1
+    out += _G_AG1 * f1
     mid = np.flatnonzero(p1 & ~p0)
     if mid.size:
         z = g[mid]
         out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))
-    with np.errstate(over='ignore', invalid='ignore'):
-        need = ~(np.exp(g.real) * _G_B0 <= 8.673617379884035e-19 * np.abs(out))
+    with np.errstate(over='ignore', invalid='ignore', under='ignore'):
+        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot)
+        need = ~(np.exp(2.0 * g.real) * (_G_B0 * _G_B0)
+                 <= 7.52316384526264e-37 * (out.real * out.real + out.imag * out.imag))
     m = np.flatnonzero(need)
     if m.size:
         z = g[m]
-        u = t0[m]
-        q = p0[m]
-        e0, f0 = _erfcx_f(np.where(q, u, -u))
-        end0 = _G_AG0 * np.where(q, _G_S0 * e0 - f0, -(f0 + _G_S0 * e0)) + _G_R0
+        sq = np.where(p0[m], 1.0, -1.0)
+        e0, f0 = _erfcx_f(t0[m] * sq)
+        # AG0*(S0*e0 - f0) (Re t0 >= 0), -AG0*(f0 + S0*e0) (else: e0, f0 at -t0)
+        end0 = (_G_AG0 * _G_S0 * sq) * e0
+        end0 -= _G_AG0 * f0
         big = z.real > 700.0
         if big.any():
             with np.errstate(divide='ignore'):
@@ -1753,16 +1848,16 @@ _outer_large = _outer
 def _phi_block(flat, out):
     # phi on a 1-d block: each branch on the values that belong to it (take/put).
     a2 = flat.real * flat.real + flat.imag * flat.imag
-    below = a2 < 0.0625
+    below = a2 < 0.9173745422637933
     idx = np.flatnonzero(below)
     if idx.size:
         np.put(out, idx, _series_0_0(np.take(flat, idx)))
-    inside = a2 < 1.0
+    inside = a2 < 14.677992676220693
     idx = np.flatnonzero(inside & ~below)
     below = inside
     if idx.size:
         np.put(out, idx, _series_0_1(np.take(flat, idx)))
-    inside = a2 < 4.0
+    inside = a2 < 58.71197070488277
     idx = np.flatnonzero(inside & ~below)
     below = inside
     if idx.size:

@@ -27,9 +27,10 @@ against mpmath), far above the bar. e and f are evaluated by the generated modul
 for 0 ≤ Re t < 6, |Im t| < 7 by degree-30 Taylor polynomials about the centres
 (i + ½) + (j + ½)i of a unit grid on [0, 6] × [0, 7], coefficients from mpmath at 40 digits
 through the exact recurrence (k+1)e_{k+1} = 2t_c e_k + 2e_{k−1} (conjugate symmetry for
-Im t < 0); elsewhere by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
-D = t + 1/(t + (3/2)/(t + 2/(t + …))),
-f = q/(t + q), q = ½/D (no overflow at any |t|), with fewer terms for larger |t|. Both are
+Im t < 0); elsewhere, for |t| < 7, by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
+D = t + 1/(t + (3/2)/(t + 2/(t + …))), f = q/(t + q), q = ½/D; for |t| ≥ 7 by the
+asymptotic series e = (1 − f)/t, f = Σ_{k≥1} (−1)^{k+1} (2k−1)!! (2t²)^{−k}, with fewer
+terms for larger |t| (cheaper than the fraction: no division per term). Both are
 checked against mpmath here before anything is written; the assembled Φ is self-checked
 against 30-digit quadrature of Eq. (13).
 """
@@ -45,13 +46,17 @@ import sympy
 from dafgen.codegen.fallback import BAR, EPS, R_S_CANDIDATES, Fallback, _score
 from dafgen.codegen.printer import number
 from dafgen.codegen.safe_expr import ShapeError
-from dafgen.codegen.series import choose_radius
+from dafgen.codegen.series import SCORE_SLACK, choose_radius
 from dafgen.codegen.symbols import xi
 
 GRID = 6                 # Taylor cells [i, i+1] x [j, j+1], 0 <= i < GRID, 0 <= j < GRID_IM
 GRID_IM = 7              # (one more row: the continued fraction is slow on the imaginary axis)
 DEGREE = 30              # Taylor degree per cell (radius sqrt(2)/2): <= 1 ulp, checked below
-CF_BANDS = ((12.0, 24), (50.0, 12), (math.inf, 6))   # (|t| below, continued-fraction terms)
+CF_BANDS = ((7.0, 24),)  # (|t| below, continued-fraction terms), outside the Taylor cells
+# beyond: the asymptotic series sqrt(pi) erfcx t = (1/t) sum_k (-1)^k (2k-1)!! w^k, w = 1/(2t^2)
+# (|t| below, terms; measured <= 2.4 eps against mpmath on Re t >= 0, the imaginary axis
+# included: the Stokes correction e^{-|t|^2} is below 1e-21 there)
+ASYMPTOTIC_BANDS = ((8.0, 26), (12.0, 20), (20.0, 13), (50.0, 9), (math.inf, 6))
 MAX_EXPONENT = 600.0     # refuse shapes whose straddle exponent could exceed this
 OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (for the series radius)
 TABLE_DPS = 40
@@ -78,9 +83,15 @@ def gaussian_parts(valid):
     if len(valid.pieces) != 1:
         return None
     p = valid.pieces[0]
-    if p.lo != 0 or p.hi != 1 or not p.expr.has(sympy.exp):
+    if p.lo != 0 or p.hi != 1:
         return None
-    r = p.expr
+    return gaussian_piece(p.expr)
+
+
+def gaussian_piece(r):
+    """(A, B, a, c) when the expression ``r`` is A e^{−a(ξ−c)²} + B (a > 0), else None."""
+    if not r.has(sympy.exp):
+        return None
     r1 = sympy.diff(r, xi)
     rho = sympy.cancel(sympy.powsimp(sympy.expand(sympy.diff(r1, xi) / r1), combine="exp"))
     if rho.has(sympy.exp) or not rho.is_rational_function(xi):
@@ -105,6 +116,26 @@ def gaussian_parts(valid):
     if B is None or not all(v.is_number for v in (A, B, a, c)):
         return None
     return A, B, a, c
+
+
+PANEL_SIGMAS = 0.9   # phi_partial's Taylor panels: widest panel 0.9/sqrt(a) (~1.3 sigma)
+REFINE_A = 20        # phi_partial's closed-form refinement for a > REFINE_A (sigma < 0.158 b)
+
+
+def wants_refine(valid):
+    """True when phi_partial gets the closed form where it holds (``_pp_refine``): narrow
+    Gaussians, a > REFINE_A. The panels' loss grows like e^{a(s-c)^2} against κ_s ~ 2a s|s-c|
+    (worst 11 x the bar unit at a = 50; 1.3 at the library's a = 12.5, where the refinement
+    would only cost time: phi_partial 1.4-2.2 x slower on the bench layouts)."""
+    return float(sympy.N(gaussian_parts(valid)[2])) > REFINE_A
+
+
+def panel_width(valid):
+    """Widest Taylor panel of phi_partial for a Gaussian piece: 0.9/√a (σ = 1/√(2a)), so
+    that the panels' series converge as they do for a = 50 with the default 1/8 (a = 200,
+    σ = b/20, needs 1/16; the default fails to converge there)."""
+    a = gaussian_parts(valid)[2]
+    return float(PANEL_SIGMAS / sympy.sqrt(sympy.N(a, 30)))
 
 
 def applies(valid):
@@ -133,6 +164,13 @@ def erfcx_table():
     return E, F
 
 
+def _tuple(values):
+    """A tuple literal of floats, wrapped within 100 characters (8-space continuation)."""
+    text = "(" + ", ".join(number(v) for v in values) + ("," if len(values) == 1 else "") + ")"
+    lines = textwrap.wrap(text, width=72, break_long_words=False, break_on_hyphens=False)
+    return ("\n" + " " * 17).join(lines)
+
+
 def _row(values):
     """``[...],`` of complex literals, 8-space indented, lines within 100."""
     text = ", ".join(number(complex(v)) for v in values) + ","
@@ -140,8 +178,9 @@ def _row(values):
     return ["    ["] + ["        " + line for line in body] + ["    ],"]
 
 
-def runtime_code(consts):
-    """The code of ``_erfcx_f`` and ``_outer`` (numpy only) for the constants ``consts``."""
+def erfcx_code():
+    """The code of the Taylor table and ``_erfcx_f`` (numpy only), shared by the one-piece
+    and the several-piece routes (:mod:`~dafgen.codegen.special_pieces`)."""
     E, F = erfcx_table()
     P = F.copy()
     P[:, 0] = E[:, 0]           # cell (0, 0): e itself (f = 1 - t e loses nothing there)
@@ -157,13 +196,12 @@ def runtime_code(consts):
         out += _row(P[k])
     out += ["])", f"_ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range({GRID}) "
             f"for j in range({GRID_IM})])"]
-    for key in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A", "ASQ", "B0"):
-        out.append(f"_G_{key} = {number(consts[key])}")
     out += [
         "", "",
         "def _erfcx_f(t):",
         "    # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for",
-        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}, the Laplace continued fraction elsewhere (NaN",
+        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}; elsewhere the Laplace continued fraction",
+        "    # (|t| < 7) or the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN",
         "    # stays NaN).",
         "    e = np.empty_like(t)",
         "    f = np.empty_like(t)",
@@ -193,12 +231,18 @@ def runtime_code(consts):
         "        ff[flip] = np.conj(ff[flip])",
         "        e[m] = ee",
         "        f[m] = ff",
-        "    lo = ~near",
+        "    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn",
+        "    a2r = a2[rest]",
     ]
+
+    def band(hi):
+        if hi == math.inf:
+            return ["    m = rest"]
+        return [f"    b = a2r < {number(hi * hi)}", "    m = rest[b]", "    rest = rest[~b]",
+                "    a2r = a2r[~b]"]
+
     for hi, n in CF_BANDS:
-        cond = "lo" if hi == math.inf else f"lo & (a2 < {number(hi * hi)})"
-        out += [
-            f"    m = np.flatnonzero({cond})",
+        out += band(hi) + [
             "    if m.size:",
             "        u = t[m]",
             "        d = u.copy()",
@@ -209,10 +253,30 @@ def runtime_code(consts):
             "        e[m] = 1.0 / s",
             "        f[m] = q / s",
         ]
-        if hi != math.inf:
-            out.append("        lo[m] = False")
+    for hi, n in ASYMPTOTIC_BANDS:
+        coeffs = [float((-1) ** j * mpmath.fac2(2 * j + 1)) for j in range(n)]
+        out += band(hi) + [
+            "    if m.size:",
+            "        v = 1.0 / t[m]",
+            "        w = 0.5 * v * v",
+            f"        p = np.full(m.shape, {number(coeffs[-1])}, dtype=np.complex128)",
+            f"        for c in {_tuple(coeffs[-2::-1])}:",
+            "            p *= w",
+            "            p += c",
+            "        q = w * p",
+            "        e[m] = (1.0 - q) * v",
+            "        f[m] = q",
+        ]
+    out += ["    return e, f"]
+    return "\n".join(out)
+
+
+def runtime_code(consts):
+    """The code of ``_erfcx_f`` and ``_outer`` (numpy only) for the constants ``consts``."""
+    out = [erfcx_code(), ""]
+    for key in ("A", "AG0", "AG1", "R0", "R1", "RA", "S0", "S1", "C1", "INV4A", "ASQ", "B0"):
+        out.append(f"_G_{key} = {number(consts[key])}")
     out += [
-        "    return e, f",
         "", "",
         "def _gauss(g):",
         "    # Phi outside the series disk: the scaled erfc form (module docstring of",
@@ -222,21 +286,29 @@ def runtime_code(consts):
         "    t1 = t0 + _G_RA",
         "    p0 = t0.real >= 0",
         "    p1 = t1.real >= 0",
-        "    e1, f1 = _erfcx_f(np.where(p1, t1, -t1))",
-        "    out = _G_AG1 * np.where(p1, f1 + _G_S1 * e1, f1 - _G_S1 * e1) - _G_R1",
+        "    sg = np.where(p1, 1.0, -1.0)",
+        "    e1, f1 = _erfcx_f(t1 * sg)",
+        "    # AG1*(f1 + S1*e1) (Re t1 >= 0), AG1*(f1 - S1*e1) (else: e1, f1 at -t1)",
+        "    out = (_G_AG1 * _G_S1 * sg) * e1",
+        "    out += _G_AG1 * f1",
+        *(["    out -= _G_R1"] if consts["R1"] else []),
         "    mid = np.flatnonzero(p1 & ~p0)",
         "    if mid.size:",
         "        z = g[mid]",
         "        out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))",
-        "    with np.errstate(over='ignore', invalid='ignore'):",
-        "        need = ~(np.exp(g.real) * _G_B0 <= 8.673617379884035e-19 * np.abs(out))",
+        "    with np.errstate(over='ignore', invalid='ignore', under='ignore'):",
+        "        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot)",
+        "        need = ~(np.exp(2.0 * g.real) * (_G_B0 * _G_B0)",
+        "                 <= 7.52316384526264e-37 * (out.real * out.real + out.imag * out.imag))",
         "    m = np.flatnonzero(need)",
         "    if m.size:",
         "        z = g[m]",
-        "        u = t0[m]",
-        "        q = p0[m]",
-        "        e0, f0 = _erfcx_f(np.where(q, u, -u))",
-        "        end0 = _G_AG0 * np.where(q, _G_S0 * e0 - f0, -(f0 + _G_S0 * e0)) + _G_R0",
+        "        sq = np.where(p0[m], 1.0, -1.0)",
+        "        e0, f0 = _erfcx_f(t0[m] * sq)",
+        "        # AG0*(S0*e0 - f0) (Re t0 >= 0), -AG0*(f0 + S0*e0) (else: e0, f0 at -t0)",
+        "        end0 = (_G_AG0 * _G_S0 * sq) * e0",
+        "        end0 -= _G_AG0 * f0",
+        *(["        end0 += _G_R0"] if consts["R0"] else []),
         "        big = z.real > 700.0",
         "        if big.any():",
         "            with np.errstate(divide='ignore'):",
@@ -257,6 +329,107 @@ def runtime_code(consts):
     return "\n".join(out)
 
 
+PP_K = 2.0   # phi_partial: closed form where its terms sum to <= PP_K max(1, kappa_s) |value|
+
+
+def partial_code(consts):
+    """The code of ``_pp_refine`` (numpy only): Φ(γ, s) by the same scaled-erfc form with the
+    upper limit s, replacing the Taylor panels' value where its terms do not cancel.
+
+    With t_s = t₀ + √a·s, σ_s = √a(s − c) (signed), g_s = e^{−σ_s²}:
+
+        Φ(γ, s) = r̃(0)e^{γs} − r̃(s) + A g_s·[f(t_s) + σ_s e(t_s)]      (Re t_s ≥ 0; else
+                  τ = −t_s: A g_s·[f(τ) − σ_s e(τ)]) + e^{γs}·(the t₀ term of Φ)
+                  + A√π(γ/√a)·e^{γ(s−c)+γ²/(4a)}                          (Re t₀ < 0 ≤ Re t_s).
+
+    A g_s and r̃(s) are formed from the nearer end where s is far from c (s < c/2:
+    A g₀ e^{x₀}, r̃(0) + A g₀ expm1(x₀), x₀ = a s(2c − s); s > (1+c)/2: the same from 1 with
+    x₁ = a(1 − s)(1 + s − 2c)), else directly (s − c is exact there, Sterbenz), so that
+    their rounding stays within the shape's own condition number in s. The Taylor panels
+    lose digits exactly where |Φ(γ, s)| ≪ max r̃ (large |γ| near the imaginary axis:
+    Φ ≈ −r̃(s)); there these terms do not cancel, and the closed form is taken wherever the
+    sum of their magnitudes is at most PP_K·max(1, κ_s)·|Φ|, κ_s = |sγ(Φ + r̃(s))/Φ| (the
+    exact ∂Φ/∂s = γ(Φ + r̃(s)); κ_s ≤ κ, so the error, ≲ 2.2 ε × that ratio plus rounding,
+    stays within the bar 8 ε max(1, κ)); the generator's gate measures the result.
+    """
+    out = ["", ""]
+    for key in ("CC", "AA", "BB", "LO", "HI"):
+        out.append(f"_G_{key} = {number(consts[key])}")
+    out += [
+        f"_PP_K = {number(PP_K)}   # closed form where sum |terms| <= _PP_K*max(1, kappa_s)|Phi|",
+        "", "",
+        "def _pp_closed(g, x):",
+        "    # (Phi(gamma, s), sum of the magnitudes of its terms, r(s)) by the scaled erfc form",
+        "    # with upper limit s (dafgen/codegen/special.py, partial_code), 0 < s < 1,",
+        "    # Re(g*s) <= 600.",
+        "    t0 = g * (0.5 / _G_RA) - _G_S0",
+        "    ts = t0 + _G_RA * x",
+        "    sg = _G_RA * x - _G_S0",
+        "    d = x - _G_CC",
+        "    ag = _G_A * np.exp(-_G_AA * d * d)",
+        "    rs = ag + _G_BB",
+        "    lo = np.flatnonzero(x < _G_LO)",
+        "    if lo.size:",
+        "        u = x[lo]",
+        "        x0 = _G_AA * u * (2.0 * _G_CC - u)",
+        "        ag[lo] = _G_AG0 * np.exp(x0)",
+        "        rs[lo] = _G_R0 + _G_AG0 * np.expm1(x0)",
+        "    hi = np.flatnonzero(x > _G_HI)",
+        "    if hi.size:",
+        "        u = x[hi]",
+        "        x1 = _G_AA * (1.0 - u) * (1.0 + u - 2.0 * _G_CC)",
+        "        ag[hi] = _G_AG1 * np.exp(x1)",
+        "        rs[hi] = _G_R1 + _G_AG1 * np.expm1(x1)",
+        "    p0 = t0.real >= 0",
+        "    p1 = ts.real >= 0",
+        "    e1, f1 = _erfcx_f(np.where(p1, ts, -ts))",
+        "    se = sg * e1",
+        "    out = ag * np.where(p1, f1 + se, f1 - se) - rs",
+        "    size = np.abs(ag) * (np.abs(f1) + np.abs(se)) + np.abs(rs)",
+        "    mid = np.flatnonzero(p1 & ~p0)",
+        "    if mid.size:",
+        "        z = g[mid]",
+        "        v = _G_ASQ * z * np.exp(z * (d[mid] + z * _G_INV4A))",
+        "        out[mid] += v",
+        "        size[mid] += np.abs(v)",
+        "    e0, f0 = _erfcx_f(np.where(p0, t0, -t0))",
+        "    s0e = _G_S0 * e0",
+        "    w = np.exp(g * x)",
+        "    out += w * (_G_AG0 * np.where(p0, s0e - f0, -(f0 + s0e)) + _G_R0)",
+        "    size += np.abs(w) * (abs(_G_AG0) * (np.abs(f0) + np.abs(s0e)) + abs(_G_R0))",
+        "    return out, size, rs",
+        "", "",
+        "def _pp_refine(g, x, out):",
+        "    # phi_partial's values (1-d pairs g, x; out written in place) replaced by the closed",
+        "    # form where its terms do not cancel (size <= _PP_K * |value|); s = 0 and s = 1",
+        "    # (phi itself) and non-finite or zero gamma are left as they are.",
+        "    with np.errstate(all='ignore'):",
+        "        m = np.flatnonzero((x > 0.0) & (x < 1.0) & (g != 0) & np.isfinite(g)",
+        "                           & (g.real * x <= 600.0))",
+        "        if m.size:",
+        "            v, size, rs = _pp_closed(g[m], x[m])",
+        "            # err ~ 2.2 eps * size/|Phi| against the bar 8 eps * max(1, kappa), and",
+        "            # kappa >= kappa_s = |s*gamma*(Phi + r(s))/Phi| (dPhi/ds = gamma*(Phi + r))",
+        "            ks = np.abs(x[m] * g[m] * (v + rs))",
+        "            ok = size <= _PP_K * np.maximum(np.abs(v), ks)",
+        "            out[m[ok]] = v[ok]",
+    ]
+    return "\n".join(out)
+
+
+def series_about_zero(quadrature, outer_error, symmetric):
+    """(branch, score) of the moment series about 0: the LARGEST radius of R_S_CANDIDATES
+    whose estimated error is within SCORE_SLACK of the best (choose_radius takes the
+    smallest, right where the outer formula is cheap; here one outer value costs ~6 series
+    values, so a wider disk is faster at no cost in accuracy: library gaussian, radius
+    7.66 instead of 2, estimate 4.4 instead of 4.2 x max(1, kappa) eps)."""
+    _, _, table = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    best = min(max(s, o) for _, s, o in table)
+    radius = max(r for r, s, o in table if max(s, o) <= SCORE_SLACK * best)
+    zero, score, _ = choose_radius(quadrature, 0, [radius], outer_error, symmetric)
+    return zero, score
+
+
 def _check_table(where):
     """e and f of the generated code against mpmath on the cells, the seam and the CF bands."""
     ns = {"np": np}
@@ -269,6 +442,11 @@ def _check_table(where):
     th[2::7] = 0.0
     t = r * np.exp(1j * th)
     t.real = np.maximum(t.real, 0.0)
+    # the cell corners, where the Taylor remainder is largest (|h| = sqrt(2)/2): degree 26
+    # passed the random points at 2.5 eps but is 7.6 eps off there; degree 30 is 2.8
+    corner = np.array([complex(i + di, j + dj) for i in range(GRID) for j in range(GRID_IM)
+                       for di in (1e-12, 1 - 1e-12) for dj in (1e-12, 1 - 1e-12)])
+    t = np.concatenate([t, corner, np.conj(corner)])
     edge = rng.uniform(0, GRID_IM, 40)       # both sides of the cell/fraction seams
     t = np.concatenate([t, GRID * (1 - 1e-12) + 1j * edge, GRID * (1 + 1e-12) + 1j * edge,
                         edge * 6 / 7 + 1j * GRID_IM * (1 - 1e-12),
@@ -318,7 +496,9 @@ def constants(parts, where):
         # A g + B must not be kept, or it would be all of Phi at |gamma| ~ 1e300.
         r0, r1 = (Am * g + Bm for g in (g0, g1))
         r0, r1 = (0.0 if abs(v) < 1e-25 else float(v) for v in (r0, r1))
-        return {"B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
+        return {"CC": float(cm), "AA": float(am), "BB": float(Bm), "LO": float(cm / 2),
+                "HI": float((1 + cm) / 2),
+                "B0": float(2 * b0), "A": float(Am), "AG0": float(Am * g0), "AG1": float(Am * g1),
                 "R0": r0, "R1": r1, "RA": float(ra),
                 "S0": float(ra * cm), "S1": float(ra * (1 - cm)), "C1": float(1 - cm),
                 "INV4A": float(1 / (4 * am)), "ASQ": float(Am * mpmath.sqrt(mpmath.pi) / ra)}
@@ -380,6 +560,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
         f"{werr:.2g} eps")
     code = runtime_code(consts)
+    if wants_refine(valid):      # phi_partial's closed form (build.py wires the call)
+        code += "\n" + partial_code(consts)
     ns = {"np": np}
     exec(code, ns)   # noqa: S102 - the code that will be written
     outer = ns["_outer"]
@@ -387,7 +569,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     def outer_error(z, phi, dphi):
         return np.full(np.shape(z), OUTER_ESTIMATE)
 
-    zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
+    zero, score = series_about_zero(quadrature, outer_error, symmetric)
     log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
         f"error {score:.2g} x max(1, kappa) eps")
 
