@@ -70,6 +70,8 @@ def main():
     ap.add_argument("--event-speeds", type=int, default=10_000)
     ap.add_argument("--general-speeds", type=int, default=10)
     ap.add_argument("--road-speeds", type=int, default=10_000)
+    ap.add_argument("--workers", type=int, default=2,
+                    help="part 5: also search the road in this many processes (1: skip)")
     ap.add_argument("--road-general-speeds", type=int, default=1000,
                     help="part 5: speeds for the general engine (per-speed cost falls with "
                          "the batch size, so the comparison needs a large batch)")
@@ -177,6 +179,17 @@ def part5(args, hc):
           f"{w1 - w0:.2f} s wall, {c1 - c0:.2f} s CPU ({per_r * 1e3:.3f} ms per speed; target "
           f"1 s for 1e4); general engine {per_g * 1e3:.2f} ms per speed ({vgr.size} speeds, "
           f"same run): {per_g / per_r:.1f} × faster, largest relative difference {diff:.1e}")
+    if args.workers > 1:   # the same speeds searched in --workers forked processes
+        walls = []
+        for _ in range(3):
+            w2 = time.perf_counter()
+            rw = traverse(hc, road, vr, workers=args.workers)
+            ep_w = rw.event_peak
+            walls.append(time.perf_counter() - w2)
+        print(f"   with workers={args.workers}: {min(walls):.2f} s wall (best of 3; "
+              f"{', '.join(f'{x:.2f}' for x in walls)}), {(w1 - w0) / min(walls):.2f} × one "
+              f"process; event peaks equal to "
+              f"{np.max(np.abs(ep_w - ep_r)) / np.max(ep_r):.1e}")
 
 
 if __name__ == "__main__":

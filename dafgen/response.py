@@ -468,13 +468,24 @@ class PotholeResponse:
         if "event" not in self._cache:
             w = self._whole()
             _check_event_samples(w)
-            workers = _event_workers(self.workers, w.N if hasattr(w, "N") else None,
-                                     self.shape)
-            if workers > 1:
-                self._cache["event"] = _combine_event_parallel(self, workers)
-            else:
-                self._cache["event"] = combine_event(w)
+            self._cache["event"] = self._combine(w)
         return self._cache["event"]
+
+    def _combine(self, w):
+        """combine_event(w), in ``workers`` processes when asked and worth it."""
+        workers = _event_workers(getattr(self, "workers", 1), getattr(w, "N", None))
+        return _combine_event_parallel(self, workers) if workers > 1 else combine_event(w)
+
+    def _event_subset(self, idx):
+        """combine_event of the flat cases ``idx`` alone (a task of the parallel search)."""
+        from dafgen.event import Feature, WholeEvent
+
+        B = self.batch_shape
+        a = np.broadcast_to(-self.depth, B).ravel()[idx]
+        b = np.broadcast_to(self.width, B).ravel()[idx]
+        v = np.broadcast_to(self.speed, B).ravel()[idx]
+        feat = Feature(np.zeros(a.size), a, b, self.shape)
+        return combine_event(WholeEvent(self._vehicle.modal_terms(), [feat], v))
 
     def _shaped(self, x):
         return x.reshape(self.batch_shape + x.shape[1:])
@@ -625,70 +636,53 @@ def _check_workers(workers):
     return int(workers)
 
 
-def _shape_import_name(shape):
-    """The importable module name of a generated shape module, or None (a shape object that
-    another process cannot import: the search then stays in this process)."""
-    import importlib
-    import sys
+def _event_workers(workers, n_cases):
+    import multiprocessing
 
-    name = getattr(shape, "__name__", None)
-    if not isinstance(name, str) or sys.modules.get(name) is not shape:
-        return None
-    try:
-        return name if importlib.import_module(name) is shape else None
-    except Exception:   # noqa: BLE001 (not importable by name: no parallel search)
-        return None
-
-
-def _event_workers(workers, n_cases, shape):
-    if workers <= 1 or n_cases is None or _shape_import_name(shape) is None:
-        return 1
+    if workers <= 1 or n_cases is None or "fork" not in multiprocessing.get_all_start_methods():
+        return 1   # (without fork the search stays in this process)
     return max(1, min(workers, n_cases // MIN_CASES_PER_WORKER))
 
 
-def _event_chunk(vehicle, shape_name, a, b, v):
-    """combine_event of the cases (a, b, v) in a worker process (module-level: picklable)."""
-    import importlib
+_FORK_JOBS = {}
+"""Results being searched in forked processes, by key: a forked process inherits them, so
+nothing (shape modules, roads, vehicles) has to be pickled; only the results come back."""
 
-    from dafgen.event import Feature, WholeEvent
 
-    mod = importlib.import_module(shape_name)
-    w = WholeEvent(vehicle.modal_terms(), [Feature(np.zeros(a.size), a, b, mod)], v)
-    return combine_event(w)
+def _fork_task(key, idx):
+    return _FORK_JOBS[key]._event_subset(idx)
 
 
 def _combine_event_parallel(res, workers):
-    """combine_event over the cases of ``res`` in ``workers`` processes (fork where
-    available): case k goes to task k mod T (T tasks of ≤ TASK_CASES cases), the tasks run
-    as processes free up, and the results are joined back in case order.
-    Every case is searched by the same code as in one process; the results agree to
-    rounding (≤ 1e-14 relative: the search's internal blocks depend on the batch)."""
+    """combine_event over the cases of ``res`` (a PotholeResponse or RoadResponse) in
+    ``workers`` forked processes: case k goes to task k mod T (T tasks of ≤ TASK_CASES
+    cases: the cost of a case grows with b/v, so contiguous chunks of a width × speed grid
+    would give one process most of the work), the tasks run as processes free up, and the
+    results are joined back in case order. Every case is searched by the same code as in
+    one process; the results agree to rounding (≤ 1e-13 relative: the search's internal
+    blocks depend on the batch)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    B = res.batch_shape
-    a = np.broadcast_to(-res.depth, B).ravel()
-    b = np.broadcast_to(res.width, B).ravel()
-    v = np.broadcast_to(res.speed, B).ravel()
-    # cases dealt out in turn to tasks of at most TASK_CASES (the cost of a case grows with
-    # b/v: contiguous chunks of a width x speed grid would give one process most of the
-    # work), the tasks handed to the processes as they free up
-    tasks = max(workers, -(-a.size // TASK_CASES))
-    picks = [np.arange(k, a.size, tasks) for k in range(tasks)]
-    name = _shape_import_name(res.shape)
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futs = [pool.submit(_event_chunk, res._vehicle, name, a[i], b[i], v[i])
-                for i in picks]
-        parts = [f.result() for f in futs]   # in task order, whichever process ran them
+    n = int(np.prod(res.batch_shape))
+    tasks = max(workers, -(-n // TASK_CASES))
+    picks = [np.arange(k, n, tasks) for k in range(tasks)]
+    key = id(res)
+    _FORK_JOBS[key] = res
+    try:
+        ctx = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futs = [pool.submit(_fork_task, key, i) for i in picks]
+            parts = [f.result() for f in futs]   # in task order, whichever process ran it
+    finally:
+        _FORK_JOBS.pop(key, None)
     out = {}
-    for key in parts[0]:
-        first = parts[0][key]
-        arr = np.empty((a.size,) + first.shape[1:], dtype=first.dtype)
+    for name in parts[0]:
+        first = parts[0][name]
+        arr = np.empty((n,) + first.shape[1:], dtype=first.dtype)
         for i, part in zip(picks, parts):
-            arr[i] = part[key]
-        out[key] = arr
+            arr[i] = part[name]
+        out[name] = arr
     return out
 
 

@@ -291,9 +291,13 @@ class RoadResponse(PotholeResponse):
     free-free vehicle, which sits on a uniformly raised road without extra tire force).
     """
 
-    def __init__(self, vehicle, road, speed, footprint=None, engine="auto"):
+    def __init__(self, vehicle, road, speed, footprint=None, engine="auto", workers=None):
         from dafgen.event import WholeEvent
         from dafgen.profile_event import ProfileEvent, profile_only
+        from dafgen.response import _check_workers
+
+        self.workers = _check_workers(workers)
+        self._engine_arg = engine
 
         if engine not in ("auto", "general", "profile", "road"):
             raise ValueError(f"engine must be 'auto', 'general', 'profile' or 'road'; got "
@@ -375,10 +379,15 @@ class RoadResponse(PotholeResponse):
             # the same combination as PotholeResponse._event; the general engine's
             # sample-count guard does not apply (the march's memory is bounded by chunking
             # over speeds)
-            from dafgen.response import combine_event
-
-            self._cache["event"] = combine_event(w)
+            self._cache["event"] = self._combine(w)
         return self._cache["event"]
+
+    def _event_subset(self, idx):
+        """The event extremes of the speeds ``idx`` alone (a task of the parallel search):
+        the same road (already averaged if there is a footprint) and engine choice."""
+        sub = RoadResponse(self._vehicle, self.road, self.speed.reshape(-1)[idx],
+                           footprint=self.footprint, engine=self._engine_arg)
+        return sub._event()
 
     @property
     def passage_time(self):
@@ -410,7 +419,7 @@ class RoadResponse(PotholeResponse):
         return self._cache["whole"]
 
 
-def traverse(vehicle, road, speed, footprint=None, engine="auto"):
+def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     """Whole-event tire forces of ``vehicle`` over ``road`` at ``speed`` [m/s] (any shape).
 
     ``road``: a :class:`Road` or a :class:`~dafgen.profile.Profile` (then a road of that one
@@ -434,6 +443,10 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto"):
     :class:`dafgen.event.WholeEvent`. "general" forces the last, "profile" and "road" the
     others (ValueError if they do not apply). All give the same suprema (tested to 1e-9
     relative, measured ~1e-14); ``force(t)`` is always the general engine's.
+
+    ``workers`` = N: the extremes of many speeds are searched in N forked processes (the
+    speeds dealt out in turn, at least ``dafgen.response.MIN_CASES_PER_WORKER`` per
+    process; same code and results to rounding, as in ``vehicle.pothole``).
     """
     if isinstance(road, Profile):
         road = Road([(0.0, road)])
@@ -442,4 +455,5 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto"):
                          f"{type(road).__name__}")
     if footprint is not None:
         road = road.with_footprint(footprint)
-    return RoadResponse(vehicle, road, speed, footprint=footprint, engine=engine)
+    return RoadResponse(vehicle, road, speed, footprint=footprint, engine=engine,
+                        workers=workers)

@@ -517,9 +517,6 @@ class Vehicle:
         depth, width and speed broadcast together.
         """
         if footprint is not None:
-            if workers is not None:
-                raise ValueError("pothole(..., footprint=L): workers= applies to the point "
-                                 "contact only (the footprint runs the road march)")
             from dafgen.road import Road, traverse
 
             if np.ndim(depth) or np.ndim(width):
@@ -527,12 +524,12 @@ class Vehicle:
                                  "(the speeds may be an array); for several widths call it "
                                  "per width, or build a dafgen.Road")
             return traverse(self, Road([(0.0, shape, depth, width)]), speed,
-                            footprint=footprint)
+                            footprint=footprint, workers=workers)
         from dafgen.response import PotholeResponse
 
         return PotholeResponse(self, shape, depth, width, speed, workers=workers)
 
-    def traverse(self, road_or_profile, speed, footprint=None):
+    def traverse(self, road_or_profile, speed, footprint=None, workers=None):
         """Whole-event tire forces over a :class:`dafgen.Road` or :class:`dafgen.Profile`.
 
         Calls :func:`dafgen.road.traverse`; the result (a ``RoadResponse``) has the
@@ -542,10 +539,11 @@ class Vehicle:
         position 0 (a Profile alone: its first sample; with ``footprint`` L [m] > 0, when
         the front edge of the first contact patch is there); the after-passage harmonics
         are timed from ``passage_time`` (the last contact leaves the last feature).
+        ``workers``: processes for the search of many speeds (see :func:`traverse`).
         """
         from dafgen.road import traverse
 
-        return traverse(self, road_or_profile, speed, footprint=footprint)
+        return traverse(self, road_or_profile, speed, footprint=footprint, workers=workers)
 
     # ------------------------------------------------------------------ save / load
     def _state(self):

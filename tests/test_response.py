@@ -274,6 +274,12 @@ def test_whole_event_search_in_two_processes_equals_one():
     assert np.max(np.abs(tt - t1)) <= 1e-12 * np.max(t1)
 
 
+def dafgen_road():
+    from dafgen.road import Road
+
+    return Road([(0.0, "cosine", 0.01, 0.5)])
+
+
 def test_workers_rules():
     from dafgen import models
 
@@ -281,8 +287,30 @@ def test_workers_rules():
     for bad in (0, -1, 1.5, True, "2"):
         with pytest.raises(ValueError, match="workers must be an integer"):
             veh.pothole("cosine", 0.01, 0.5, 10.0, workers=bad)
-    with pytest.raises(ValueError, match="workers= applies to the point contact"):
-        veh.pothole("cosine", 0.01, 0.5, 10.0, footprint=0.2, workers=2)
+    with pytest.raises(ValueError, match="workers must be an integer"):
+        veh.traverse(dafgen_road(), 10.0, workers=0)
     # few cases, or a shape object another process cannot import: this process
     r = veh.pothole("cosine", 0.01, [0.3, 0.5], 10.0, workers=2)
     assert np.all(np.isfinite(r.event_peak))
+
+
+def test_road_search_in_two_processes_equals_one():
+    """traverse(..., workers=2) over many speeds (road march and profile march) equals one
+    process to rounding."""
+    from dafgen import models
+    from dafgen.profile import Profile
+    from dafgen.road import Road
+
+    veh = models.half_car()
+    speeds = np.linspace(5.0, 35.0, 4200)
+    x = np.linspace(0.0, 1.2, 61)
+    prof = Profile.from_samples(x, -0.01 * np.sin(np.pi * x / 1.2) ** 2)
+    for road, engine in ((Road([(0.0, "cosine", 0.015, 0.6), (4.0, "ramp", 0.01, 0.3)]),
+                          "road"), (Road([(1.0, prof)]), "profile")):
+        one = veh.traverse(road, speeds)
+        two = veh.traverse(road, speeds, workers=2)
+        assert one.engine == two.engine == engine
+        scale = np.max(one.event_peak)
+        for q in ("event_peak", "max_load", "min_load", "passage_peak"):
+            assert np.max(np.abs(getattr(two, q) - getattr(one, q))) <= 1e-13 * scale, q
+        assert np.array_equal(two.lift_off, one.lift_off)

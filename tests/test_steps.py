@@ -235,3 +235,28 @@ def test_bridge_road_file_matches_the_api():
     got = [c["event_peak_n"] for c in data["contacts"]]
     assert np.allclose(got, np.ravel(res.event_peak), rtol=1e-12, atol=0)
     assert data["end_level_m"] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_map_with_workers_equals_one_process(tmp_path):
+    """`dafgen map --quantity event-peak --workers 2` writes the same grid as one process."""
+    import csv
+    import subprocess
+
+    out = {}
+    for wk in (None, "2"):
+        csv_path = tmp_path / f"m{wk}.csv"
+        cmd = [sys.executable, "-m", "dafgen.cli", "map", "--vehicle", "half-car",
+               "--shape", "settlement", "--widths", "0.5:6:50", "--speeds", "5:30:100",
+               "--quantity", "event-peak", "--out", str(tmp_path / f"m{wk}.png"),
+               "--csv", str(csv_path)]
+        subprocess.run(cmd + (["--workers", wk] if wk else []), check=True,
+                       capture_output=True, text=True)
+        with open(csv_path) as fh:
+            rows = list(csv.reader(line for line in fh if not line.startswith("#")))
+        out[wk] = rows
+    head, a, b = out[None][0], out[None][1:], out["2"][1:]
+    assert out["2"][0] == head and len(a) == len(b) == 50 * 100 * 2
+    k = [i for i, h in enumerate(head) if "peak" in h][0]
+    va = np.array([float(r[k]) for r in a])
+    vb = np.array([float(r[k]) for r in b])
+    assert np.max(np.abs(va - vb)) <= 1e-12 * np.max(va)

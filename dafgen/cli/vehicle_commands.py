@@ -149,6 +149,8 @@ def register(subparsers):
     m.add_argument("--csv", metavar="FILE", default=None,
                    help="also write the grid in long form (one row per speed × width × "
                         "contact [× mode]) to a CSV file")
+    m.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes for the whole-event quantities (default: this process)")
     m.add_argument("--no-total", action="store_true",
                    help="skip the summed-force peak (the slow, numerical part)")
     m.add_argument("--quantity", default="harmonics", choices=QUANTITIES,
@@ -708,8 +710,9 @@ def _check_map_memory(args):
 _EVENT_CHUNK_POINTS = 2000  # grid points per chunk for the whole-event quantities
 
 
-def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None):
-    """One whole-event quantity over widths × speeds.
+def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, workers=None):
+    """One whole-event quantity over widths × speeds (``workers``: processes for the
+    search, in chunks of workers × dafgen.response.TASK_CASES points).
 
     ``quantity``: "event-peak", "passage-peak", "after-peak" (|F| peaks [N]) or
     "load-ratio" (max_load / static_load). Returns (values (S, W, m), lift_off (S, W, m)
@@ -725,12 +728,18 @@ def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None):
     m = vehicle.n_contacts
     vals = np.empty((S, W, m))
     lift = np.empty((S, W, m), dtype=bool) if vehicle.static_load is not None else None
-    rows = max(1, _EVENT_CHUNK_POINTS // W)
+    chunk = _EVENT_CHUNK_POINTS
+    if workers is not None and workers > 1:
+        from dafgen.response import TASK_CASES
+
+        chunk = workers * TASK_CASES
+    rows = max(1, chunk // W)
     attr = {"event-peak": "event_peak", "passage-peak": "passage_peak",
             "after-peak": "total_peak", "load-ratio": "load_ratio"}[quantity]
     for s0 in range(0, S, rows):
         sl = slice(s0, min(S, s0 + rows))
-        res = vehicle.pothole(shape, depth, widths[None, :], speeds[sl, None])
+        res = vehicle.pothole(shape, depth, widths[None, :], speeds[sl, None],
+                              workers=workers)
         vals[sl] = getattr(res, attr)
         if lift is not None:
             lift[sl] = res.lift_off
@@ -789,10 +798,18 @@ def _map_body(args, vehicle, label, shape):
 
 def _map_event_body(args, vehicle, label, shape, plt):
     W, S = len(args.widths), len(args.speeds)
-    chunks = math.ceil(S / max(1, _EVENT_CHUNK_POINTS // W))
+    workers = args.workers
+    if workers is not None and (isinstance(workers, bool) or workers < 1):
+        raise _BadInput(f"--workers must be an integer ≥ 1; got {workers}")
+    chunk = _EVENT_CHUNK_POINTS
+    if workers is not None and workers > 1:
+        from dafgen.response import TASK_CASES
+
+        chunk = workers * TASK_CASES
+    chunks = math.ceil(S / max(1, chunk // W))
     bar = _Progress(chunks, f"map {W}×{S}")
     vals, lift = map_event(vehicle, shape, args.depth, args.widths, args.speeds,
-                           args.quantity, progress=bar.step)
+                           args.quantity, progress=bar.step, workers=workers)
     m = vehicle.n_contacts
     ratio = args.quantity == "load-ratio"
     fig, axes = plt.subplots(1, m, figsize=(4.6 * m, 3.8), squeeze=False)
