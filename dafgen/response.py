@@ -669,11 +669,15 @@ def _combine_event_parallel(res, workers):
     picks = [np.arange(k, n, tasks) for k in range(tasks)]
     key = id(res)
     _FORK_JOBS[key] = res
+    # one task per worker: this process takes the first itself (one fork fewer, its caches
+    # warm); more tasks than workers: all go to the pool, which balances them
+    here = tasks == workers
     try:
         ctx = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futs = [pool.submit(_fork_task, key, i) for i in picks]
-            parts = [f.result() for f in futs]   # in task order, whichever process ran it
+        with ProcessPoolExecutor(max_workers=workers - here, mp_context=ctx) as pool:
+            futs = [pool.submit(_fork_task, key, i) for i in picks[here:]]
+            first = [res._event_subset(picks[0])] if here else []
+            parts = first + [f.result() for f in futs]   # in task order
     finally:
         _FORK_JOBS.pop(key, None)
     out = {}
