@@ -546,6 +546,41 @@ class _ExactErf:
             return complex(v), float(abs(g * d / v))
 
 
+def series_and_check(code, quadrature, symmetric, exact, log, where, what):
+    """The series about 0 for the outer ``code`` (its ``_outer``, executed here), then the
+    self-check of ``_outer`` against ``exact.phi_and_kappa`` (an erf form at adaptive
+    precision, to |γ| = 1e4) and 30-digit quadrature (|γ| ≤ 20); ShapeError naming
+    ``where`` if the bar is missed. Returns the series about 0."""
+    ns = {"np": np}
+    exec(code, ns)   # noqa: S102 - the code that will be written
+    outer = ns["_outer"]
+
+    def outer_error(z, phi, dphi):
+        return np.full(np.shape(z), OUTER_ESTIMATE)
+
+    zero, score = series_about_zero(quadrature, outer_error, symmetric)
+    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
+        f"error {score:.2g} x max(1, kappa) eps")
+    rng = np.random.default_rng(2024)
+    mags = np.geomspace(zero.radius, 1e4, 24)
+    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
+    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
+                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    ref = [exact.phi_and_kappa(complex(v)) for v in pts]
+    worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
+    # and the unchanged quadrature check where 30 digits suffice (|gamma| <= 20)
+    near = pts[np.abs(pts) <= 20]
+    qref = np.array([complex(quadrature.phi(complex(v), dps=30)) for v in near])
+    qk = np.array([exact.phi_and_kappa(complex(v))[1] for v in near])
+    worst = max(worst, _score(outer(near), qref, qk))
+    log(f"self-check against {what} at adaptive precision (to |gamma| = 1e4) and 30-digit "
+        f"quadrature (|gamma| <= 20): worst error {worst:.2g} x max(1, kappa) eps")
+    if not worst <= BAR:
+        raise ShapeError(f"{where}: misses the accuracy bar ({worst:.3g} > {BAR} x max(1, "
+                         "kappa) eps); not generating it")
+    return zero
+
+
 def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     """Series about 0 and the scaled-erfc closed form outside; checked, or ShapeError."""
     where = f"{where}: special-function route (scaled erfc)"
@@ -562,35 +597,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     code = runtime_code(consts)
     if wants_refine(valid):      # phi_partial's closed form (build.py wires the call)
         code += "\n" + partial_code(consts)
-    ns = {"np": np}
-    exec(code, ns)   # noqa: S102 - the code that will be written
-    outer = ns["_outer"]
-
-    def outer_error(z, phi, dphi):
-        return np.full(np.shape(z), OUTER_ESTIMATE)
-
-    zero, score = series_about_zero(quadrature, outer_error, symmetric)
-    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
-        f"error {score:.2g} x max(1, kappa) eps")
-
-    exact = _ExactErf(parts)
-    rng = np.random.default_rng(2024)
-    mags = np.geomspace(zero.radius, 1e4, 24)
-    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
-    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
-                          rng.uniform(0, 3, mags.size) + 1j * mags])
-    ref = [exact.phi_and_kappa(complex(v)) for v in pts]
-    worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
-    # and the unchanged quadrature check where 30 digits suffice (|gamma| <= 20)
-    near = pts[np.abs(pts) <= 20]
-    qref = np.array([complex(quadrature.phi(complex(v), dps=30)) for v in near])
-    qk = np.array([exact.phi_and_kappa(complex(v))[1] for v in near])
-    worst = max(worst, _score(outer(near), qref, qk))
-    log(f"self-check against the erf form at adaptive precision (to |gamma| = 1e4) and 30-digit "
-        f"quadrature (|gamma| <= 20): worst error {worst:.2g} x max(1, kappa) eps")
-    if not worst <= BAR:
-        raise ShapeError(f"{where}: misses the accuracy bar ({worst:.3g} > {BAR} x max(1, "
-                         "kappa) eps); not generating it")
+    zero = series_and_check(code, quadrature, symmetric, _ExactErf(parts), log, where,
+                            "the erf form")
     method = (f"closed form with a special function (scaled erfc, evaluated in-module): "
               f"moment series for |gamma| < {zero.radius:.3g}; beyond, the erfc form "
               "rewritten so that nothing cancels or overflows")

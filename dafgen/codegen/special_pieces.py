@@ -41,16 +41,13 @@ of Eq. (13) for |γ| ≤ 20: worst error ≤ 8 ε max(1, κ), or ShapeError.
 """
 
 import mpmath
-import numpy as np
 import sympy
 
 from dafgen.codegen import special
-from dafgen.codegen.fallback import BAR, Fallback, _score
+from dafgen.codegen.fallback import Fallback
 from dafgen.codegen.printer import number
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.symbols import xi
-
-OUTER_ESTIMATE = 2.0     # error of the outer formula over max(1, kappa) eps (series radius)
 
 
 def classify(valid):
@@ -301,33 +298,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
         f"{werr:.2g} eps")
     code = runtime_code(pl)
-    ns = {"np": np}
-    exec(code, ns)   # noqa: S102 - the code that will be written
-    outer = ns["_outer"]
-
-    def outer_error(z, phi, dphi):
-        return np.full(np.shape(z), OUTER_ESTIMATE)
-
-    zero, score = special.series_about_zero(quadrature, outer_error, symmetric)
-    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
-        f"error {score:.2g} x max(1, kappa) eps")
-    exact = _ExactPieces(valid)
-    rng = np.random.default_rng(2024)
-    mags = np.geomspace(zero.radius, 1e4, 24)
-    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
-    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
-                          rng.uniform(0, 3, mags.size) + 1j * mags])
-    ref = [exact.phi_and_kappa(complex(v)) for v in pts]
-    worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
-    near = pts[np.abs(pts) <= 20]
-    qref = np.array([complex(quadrature.phi(complex(v), dps=30)) for v in near])
-    qk = np.array([exact.phi_and_kappa(complex(v))[1] for v in near])
-    worst = max(worst, _score(outer(near), qref, qk))
-    log(f"self-check against the erf form per piece at adaptive precision (to |gamma| = 1e4) "
-        f"and 30-digit quadrature (|gamma| <= 20): worst error {worst:.2g} x max(1, kappa) eps")
-    if not worst <= BAR:
-        raise ShapeError(f"{where}: misses the accuracy bar ({worst:.3g} > {BAR} x max(1, "
-                         "kappa) eps); not generating it")
+    zero = special.series_and_check(code, quadrature, symmetric, _ExactPieces(valid), log,
+                                    where, "the erf form per piece")
     method = (f"closed form with a special function per piece (scaled erfc, evaluated "
               f"in-module): moment series for |gamma| < {zero.radius:.3g}; beyond, the erfc "
               "form per piece, the end values telescoped so that nothing cancels or overflows")
