@@ -495,7 +495,9 @@ def test_undamped_quarter_car_sum_bound():
     bound = float(np.sum(r.amplitude))
     assert float(r.total_peak[0]) == bound and np.isinf(r.total_peak_time[0])
     assert scale <= bound and scale > 0.999 * bound
-    assert float(r.event_peak[0]) == bound
+    # the whole-event engine forms the same amplitudes by its own route (a·Φ·G·D in another
+    # order): the same sum bound to rounding
+    assert abs(float(r.event_peak[0]) - bound) <= 4 * np.finfo(float).eps * bound
 
 
 def test_undamped_several_contacts_whole_event_against_time_integration():
