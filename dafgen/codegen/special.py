@@ -504,7 +504,28 @@ def constants(parts, where):
                 "INV4A": float(1 / (4 * am)), "ASQ": float(Am * mpmath.sqrt(mpmath.pi) / ra)}
 
 
-class _ExactErf:
+class AdaptiveExact:
+    """Φ(γ) (``phi``) and (Φ, κ) (``phi_and_kappa``) of a subclass's ``_value(z, dps)`` at
+    adaptive mpmath precision: doubled until two evaluations 20 digits apart agree to 28
+    digits; κ = |γΦ′/Φ| from a central difference at 40 more digits."""
+
+    def phi(self, z, dps=40):
+        while True:
+            v1, v2 = self._value(z, dps), self._value(z, dps + 20)
+            if abs(v1 - v2) <= mpmath.mpf(10) ** -28 * abs(v2):
+                return v2, dps + 20
+            dps *= 2
+
+    def phi_and_kappa(self, z):
+        v, dps = self.phi(z)
+        with mpmath.workdps(dps + 40):
+            h = mpmath.mpf(10) ** -15 * max(1, abs(z))
+            g = mpmath.mpc(z)
+            d = (self._value(g + h, dps + 40) - self._value(g - h, dps + 40)) / (2 * h)
+            return complex(v), float(abs(g * d / v))
+
+
+class _ExactErf(AdaptiveExact):
     """Φ and κ from the erf form at adaptive mpmath precision: erf t₁ − erf t₀ taken as an
     erfc difference on the side where erfc is small, mpmath having no exponent range limit;
     the cancellations the runtime form avoids analytically are paid for in digits (the
@@ -529,21 +550,6 @@ class _ExactErf:
             i = (mpmath.sqrt(mpmath.pi) / (2 * ra) * mpmath.exp(g * (1 - c) + g * g / (4 * a))
                  * d)
             return g * A * i + B * mpmath.expm1(g)
-
-    def phi(self, z, dps=40):
-        while True:
-            v1, v2 = self._value(z, dps), self._value(z, dps + 20)
-            if abs(v1 - v2) <= mpmath.mpf(10) ** -28 * abs(v2):
-                return v2, dps + 20
-            dps *= 2
-
-    def phi_and_kappa(self, z):
-        v, dps = self.phi(z)
-        with mpmath.workdps(dps + 40):
-            h = mpmath.mpf(10) ** -15 * max(1, abs(z))
-            g = mpmath.mpc(z)
-            d = (self._value(g + h, dps + 40) - self._value(g - h, dps + 40)) / (2 * h)
-            return complex(v), float(abs(g * d / v))
 
 
 def series_and_check(code, quadrature, symmetric, exact, log, where, what):

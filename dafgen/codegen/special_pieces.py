@@ -216,7 +216,7 @@ def runtime_code(pl):
     return "\n".join(out)
 
 
-class _ExactPieces:
+class _ExactPieces(special.AdaptiveExact):
     """Φ and κ from the un-rewritten form per piece at adaptive mpmath precision: a Gaussian
     piece by its erf difference (taken as an erfc difference on the side where erfc is
     small), a polynomial piece by its finite integration-by-parts sum; the precision is
@@ -262,21 +262,6 @@ class _ExactPieces:
                         total += (mpmath.exp(g * (1 - lo)) * f(lo)
                                   - mpmath.exp(g * (1 - hi)) * f(hi)) / g**k
             return total
-
-    def phi(self, z, dps=40):
-        while True:
-            v1, v2 = self._value(z, dps), self._value(z, dps + 20)
-            if abs(v1 - v2) <= mpmath.mpf(10) ** -28 * abs(v2):
-                return v2, dps + 20
-            dps *= 2
-
-    def phi_and_kappa(self, z):
-        v, dps = self.phi(z)
-        with mpmath.workdps(dps + 40):
-            h = mpmath.mpf(10) ** -15 * max(1, abs(z))
-            g = mpmath.mpc(z)
-            d = (self._value(g + h, dps + 40) - self._value(g - h, dps + 40)) / (2 * h)
-            return complex(v), float(abs(g * d / v))
 
 
 def panel_width(valid):
