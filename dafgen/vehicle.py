@@ -509,10 +509,11 @@ class Vehicle:
 
         workers : int, optional
             Processes for the whole-event search (``event_peak``, loads, …) of many cases:
-            the cases are split into that many contiguous chunks, each searched in its own
-            process (same code, same results as one process; at least
-            ``dafgen.response.MIN_CASES_PER_WORKER`` cases per process, else fewer). Default
-            None: this process. The after-passage harmonics are not affected.
+            the cases are dealt out in turn to forked processes (the same code; results
+            equal to one process's to rounding, ≤ 1e-13 relative; at least
+            ``dafgen.response.MIN_CASES_PER_WORKER`` cases per process, else fewer; without
+            ``fork`` this process). Default None: this process. The after-passage harmonics
+            are not affected.
 
         depth, width and speed broadcast together.
         """

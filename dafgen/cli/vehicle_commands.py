@@ -478,6 +478,8 @@ def _forces_data(args, vehicle, label, res, source=None):
             "event_error": event_error,
             "conventions": {"force": "F = Eq. (2) dynamic contact force, positive when the "
                                      "tire unloads",
+                            "end_level": "end_level_m = road height after the last feature "
+                                         "minus before the first [m], up positive",
                             "load": "wheel load = static_load - F, positive pressing on the "
                                     "road",
                             "time": ("*_time_s from the first contact's entry (t = 0); "
@@ -710,6 +712,17 @@ def _check_map_memory(args):
 _EVENT_CHUNK_POINTS = 2000  # grid points per chunk for the whole-event quantities
 
 
+def _event_rows(W, workers):
+    """Speed rows per chunk of a W-wide whole-event map: _EVENT_CHUNK_POINTS points in one
+    process, workers × dafgen.response.TASK_CASES with several (one task per process)."""
+    chunk = _EVENT_CHUNK_POINTS
+    if workers is not None and workers > 1:
+        from dafgen.response import TASK_CASES
+
+        chunk = workers * TASK_CASES
+    return max(1, chunk // W)
+
+
 def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, workers=None):
     """One whole-event quantity over widths × speeds (``workers``: processes for the
     search, in chunks of workers × dafgen.response.TASK_CASES points).
@@ -728,12 +741,7 @@ def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, wo
     m = vehicle.n_contacts
     vals = np.empty((S, W, m))
     lift = np.empty((S, W, m), dtype=bool) if vehicle.static_load is not None else None
-    chunk = _EVENT_CHUNK_POINTS
-    if workers is not None and workers > 1:
-        from dafgen.response import TASK_CASES
-
-        chunk = workers * TASK_CASES
-    rows = max(1, chunk // W)
+    rows = _event_rows(W, workers)
     attr = {"event-peak": "event_peak", "passage-peak": "passage_peak",
             "after-peak": "total_peak", "load-ratio": "load_ratio"}[quantity]
     for s0 in range(0, S, rows):
@@ -801,12 +809,7 @@ def _map_event_body(args, vehicle, label, shape, plt):
     workers = args.workers
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise _BadInput(f"--workers must be an integer ≥ 1; got {workers}")
-    chunk = _EVENT_CHUNK_POINTS
-    if workers is not None and workers > 1:
-        from dafgen.response import TASK_CASES
-
-        chunk = workers * TASK_CASES
-    chunks = math.ceil(S / max(1, chunk // W))
+    chunks = math.ceil(S / _event_rows(W, workers))
     bar = _Progress(chunks, f"map {W}×{S}")
     vals, lift = map_event(vehicle, shape, args.depth, args.widths, args.speeds,
                            args.quantity, progress=bar.step, workers=workers)

@@ -138,7 +138,9 @@ def _validate(expr, where):
     if abs(val) > _TOL:
         raise ShapeError(f"{where}: r(0) must be 0 (a feature starts at road level; it may "
                          f"end at another), but r(0) = {sympy.N(val, 6)}")
-    end = sympy.nsimplify(sympy.simplify(pieces[-1].expr.subs(xi, 1)))
+    end = sympy.simplify(pieces[-1].expr.subs(xi, 1))
+    if end.has(sympy.Float):   # (an exact value is kept exact: see derive._real_poly)
+        end = sympy.nsimplify(end)
     if abs(_value(end, 0)) <= _TOL:
         end = sympy.Integer(0)
     elif not end.is_number or not end.is_real:
