@@ -169,6 +169,9 @@ class RoadEvent(WholeEvent):
             sg["exits"] = [(q["f"], q["i"], q["x_exit"]) for q in sg["pairs"]
                            if (q["f"], q["i"]) not in nxt]
         self._segs = segs
+        # the last segment in which a (feature, s range) is crossed (by any contact)
+        self._last_use = {(q["f"], q["sa"], q["sb"]): n for n, sg in enumerate(segs)
+                          for q in sg["pairs"]}
 
     # ------------------------------------------------------------------ extremes
     def extremes(self, chunk_samples=None):
@@ -245,7 +248,8 @@ class RoadEvent(WholeEvent):
         seg_stats = []  # (first slot, count, max F, min F, margin) per on-segment
         r_slot = np.empty((S, m))  # road and dr/dX under every contact at every slot
         rp_slot = np.empty((S, m))
-        wcache = {}  # step weights per (step length, count)
+        wcache = {}  # step weights and their powers per (step length, count)
+        march_cache = {}  # a pair's march per (feature, s range, steps) (_march_pair)
         ends = []  # exits of the current segment: (a D, phi − marched Φ)
         fixes = []  # spot-checked cases of the current segment: (cases, a D, exact − marched)
         lay = {n: (s0, cnt) for n, s0, cnt in layout}
@@ -269,84 +273,62 @@ class RoadEvent(WholeEvent):
             slot_j[sl] = np.arange(cnt)
             # step weights per (case, mode): shared by the segments of equal step length
             # (to 1e-13: the contacts of a vehicle crossing the same piece), rounding-level
-            key = (float(f"{Lx / (cnt - 1):.13e}"), cnt)
-            if key not in wcache:
+            wkey = (float(f"{Lx / (cnt - 1):.13e}"), cnt)
+            if wkey not in wcache:
                 dt = Lt / (cnt - 1)
                 z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
                 E, W = _gl_weights(z)  # e^{γδ}, (Nc, p, M)
                 az_max = np.max(np.abs(z), axis=0)  # (p,)
                 # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: inc = R @ Wr
                 Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
-                wcache[key] = (E, Wr.view(float), az_max)
-            E, Wr, az_max = wcache[key]
+                Ep = np.cumprod(np.broadcast_to(E, (cnt - 1, Nc, p)), axis=0)  # E^1 … E^(n−1)
+                wcache[wkey] = (E, Wr.view(float), az_max, Ep)
+            E, Wr, az_max, Ep = wcache[wkey]
             # Ψ = P + Σ_on a D Φ marched as a whole: Ψ_j = e^{γδ} Ψ_{j−1} + Σ a D inc_j; the
             # past part P (exact) and each pair's Φ at the segment's end from the powers
             # e^{jγδ}: Φ_end = E^{n−1} Φ_0 + Σ_j E^{n−1−j} inc_j (same recurrence, summed)
             Ys = Psi[sl]
-            Ep = np.cumprod(np.broadcast_to(E, (cnt - 1, Nc, p)), axis=0)  # E^1 … E^(n−1)
             Ys[0] = P
             P = Ep[-1] * P  # the exact past part at the segment's end
             incY = None
             for pr in sg["pairs"]:
                 key = (pr["f"], pr["i"])
                 f = self.features[pr["f"]]
-                mod = f["mod"]
-                R, mom = self._nodes(pr, cnt)
+                # a D as a contiguous (Nc, p) block: products with (…, Nc, p) arrays then run
+                # over whole rows (a (p,) factor broadcast along the last axis is ~4 × slower)
+                coef = np.ascontiguousarray(np.broadcast_to(pr["a"] * T.D[:, pr["i"]], (Nc, p)))
                 if key in phi_cur:
-                    ph0, err0, big0 = phi_cur.pop(key)
+                    start = phi_cur.pop(key)
                 elif pr["sa"] == 0.0:
-                    ph0 = np.zeros((Nc, p), dtype=complex)
-                    err0 = np.zeros((Nc, p))
-                    big0 = np.zeros((Nc, p))
+                    start = None
                 else:  # (not reached: a pair's segments follow one another from its entry)
-                    ph0 = np.asarray(mod.phi_partial(f["gamma"][cases],
-                                                     np.full((Nc, 1), pr["sa"])), complex)
-                    err0 = np.zeros((Nc, p))
-                    big0 = np.abs(ph0)
-                inc = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # steps 1 … n−1
-                ph_end = Ep[-1] * ph0 + inc[-1]
-                if cnt > 2:
-                    ph_end += np.einsum("jcp,jcp->cp", Ep[cnt - 3::-1], inc[:-1])
-                coef = pr["a"] * T.D[:, pr["i"]]
-                # scale of the tolerance: the largest |Φ| at the pair's segment ends so far
-                # (a smaller scale than the largest over the passage: a stricter test)
-                big = np.maximum(big0, np.maximum(np.abs(ph0), np.abs(ph_end)))
-                # quadrature (moment bound) and rounding of the recurrence
-                # (the bound grows with |z|: evaluated at the chunk's largest |z| per mode)
-                err = err0 + az_max * _poly_bound(mom, az_max) + (8 * cnt * _EPS) * big
-                exact = f["phi1"][cases] if pr["sb"] == 1.0 else None
-                if exact is not None:
-                    big = np.maximum(big, np.abs(exact))
-                sus = np.flatnonzero(np.any(err > _MARCH_TOL * big, axis=1) & ~bad)
-                if sus.size:
-                    # the bound (an upper bound, pessimistic for steep shapes such as the
-                    # gaussian) does not prove it: the general engine's own test on these
-                    # cases, the marched Φ at the middle and last sample against
-                    # phi_partial (phi at s = 1); passed, the end takes the exact value and
-                    # the error restarts from it; failed, the case goes to WholeEvent
-                    ok, ex_end = self._spot_check(mod, f, cases[sus], pr, cnt, ph0[sus],
-                                                  inc[:, sus], Ep[:, sus], ph_end[sus],
-                                                  big[sus],
-                                                  None if exact is None else exact[sus])
-                    bad[sus[~ok]] = True
-                    acc = sus[ok]
-                    fixes.append((acc, coef, ex_end[ok] - ph_end[acc]))
-                    ph_end[acc] = ex_end[ok]
-                    err[acc] = 0.0
-                Ys[0] += coef * ph0
-                inc *= coef
+                    ph0 = np.asarray(f["mod"].phi_partial(f["gamma"][cases],
+                                                          np.full((Nc, 1), pr["sa"])), complex)
+                    start = (ph0, np.zeros((Nc, p)), np.abs(ph0))
+                # Φ(γ, s) of a feature does not depend on the contact: a contact crossing the
+                # same s range on the same sample grid (same steps, same start) as another
+                # one before it (the axles of a vehicle) takes that march as it is
+                mkey = (pr["f"], pr["sa"], pr["sb"])
+                mc = march_cache.get(mkey)
+                if mc is None or mc["start"] is not start or mc["wkey"] != wkey:
+                    mc = self._march_pair(pr, f, cases, cnt, start, Ep, Wr, az_max, bad)
+                    mc["wkey"] = wkey
+                    march_cache[mkey] = mc
+                if self._last_use[mkey] == n:  # no later pair can take it
+                    del march_cache[mkey]
+                inc = mc["inc"]
+                if mc["fix"] is not None:
+                    fixes.append((mc["fix"][0], coef, mc["fix"][1]))
+                if start is not None:
+                    Ys[0] += coef * start[0]
                 if incY is None:
-                    incY = inc
+                    incY = inc * coef
                 else:
-                    incY += inc
-                if exact is not None:
-                    err_end = np.abs(ph_end - exact)
-                    bad |= np.any((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big),
-                                  axis=1)
-                    ends.append((coef, exact - ph_end))  # the exit sample takes phi exactly
+                    incY += inc * coef
+                if mc["exit"] is not None:
+                    ends.append((coef, mc["exit"]))  # the exit sample takes phi exactly
                 else:
-                    bad |= np.any(err > _MARCH_TOL * big, axis=1)
-                    phi_cur[key] = (ph_end, err, big)
+                    phi_cur[key] = mc["end"]
             for j in range(1, cnt):
                 np.multiply(Ys[j - 1], E, out=Ys[j])
                 Ys[j] += incY[j - 1]
@@ -354,14 +336,13 @@ class RoadEvent(WholeEvent):
                 Ys[-1] += coef * fix
             ends.clear()
             for acc, coef, fix in fixes:  # spot-checked cases: the exact Φ at the end
-                Ys[-1, acc] += coef * fix
+                Ys[-1, acc] += coef[acc] * fix
             fixes.clear()
             # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
-            r, rp = self._road(sg, cnt)  # (cnt, m) road and dr/dX under each contact
+            r, rp, bterm = self._road(n, sg, cnt)  # (cnt, m) road, dr/dX, F's road terms
             r_slot[sl], rp_slot[sl] = r, rp
-            base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
             Fc = (Psi[sl].reshape(-1, p).view(float) @ Gs).reshape(cnt, Nc, m)
-            Fc += ((base.astype(complex).view(float) @ Gs) - r @ T.K_int.T)[:, None, :]
+            Fc.reshape(cnt, -1)[...] += np.tile(bterm, (1, Nc))  # (whole rows, as coef)
             if np.any(T.C_int != 0):
                 Fc -= v[None, :, None] * (rp @ T.C_int.T)[:, None, :]
             F[sl] = Fc
@@ -372,7 +353,10 @@ class RoadEvent(WholeEvent):
             # exits at the segment's end: into the exact past part
             for fi, i, x_exit in sg["exits"]:
                 f = self.features[fi]
-                lag = np.maximum(sg["Xb"] - x_exit, 0.0) / v
+                if sg["Xb"] - x_exit <= 0.0:  # (the usual case: e^0 = 1 exactly)
+                    P = P + f["amp_after"][i][cases]
+                    continue
+                lag = (sg["Xb"] - x_exit) / v
                 P = P + f["amp_after"][i][cases] * np.exp(lag[:, None] * lam)
         if not hasattr(self, "_P_end"):
             self._P_end = np.zeros((self.N, p), dtype=complex)
@@ -382,6 +366,57 @@ class RoadEvent(WholeEvent):
         self._free(cases, free, out)
         del self._ctx
         return np.flatnonzero(bad)
+
+    def _march_pair(self, pr, f, cases, cnt, start, Ep, Wr, az_max, bad):
+        """One pair's Φ marched over one segment (speed-independent node values, the chunk's
+        weights): its increments inc (cnt − 1, Nc, p) (without the factor a D), the state at
+        the end (Φ, error bound, largest |Φ| so far), the spot-checked cases' corrections at
+        the end and, at an exit, phi − the marched Φ(γ, 1). Marks in ``bad`` the cases whose
+        bound and check both fail."""
+        Nc, p = Ep.shape[1:]
+        mod = f["mod"]
+        R, mom = self._nodes(pr, cnt)
+        if start is None:
+            ph0 = np.zeros((Nc, p), dtype=complex)
+            err0 = np.zeros((Nc, p))
+            big0 = np.zeros((Nc, p))
+        else:
+            ph0, err0, big0 = start
+        inc = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # steps 1 … n−1
+        ph_end = Ep[-1] * ph0 + inc[-1]
+        if cnt > 2:
+            ph_end += np.einsum("jcp,jcp->cp", Ep[cnt - 3::-1], inc[:-1])
+        # scale of the tolerance: the largest |Φ| at the pair's segment ends so far
+        # (a smaller scale than the largest over the passage: a stricter test)
+        big = np.maximum(big0, np.maximum(np.abs(ph0), np.abs(ph_end)))
+        # quadrature (moment bound) and rounding of the recurrence
+        # (the bound grows with |z|: evaluated at the chunk's largest |z| per mode)
+        err = err0 + az_max * _poly_bound(mom, az_max) + (8 * cnt * _EPS) * big
+        exact = f["phi1"][cases] if pr["sb"] == 1.0 else None
+        if exact is not None:
+            big = np.maximum(big, np.abs(exact))
+        fix = None
+        sus = np.flatnonzero(np.any(err > _MARCH_TOL * big, axis=1) & ~bad)
+        if sus.size:
+            # the bound (an upper bound, pessimistic for steep shapes such as the
+            # gaussian) does not prove it: the general engine's own test on these
+            # cases, the marched Φ at the middle and last sample against
+            # phi_partial (phi at s = 1); passed, the end takes the exact value and
+            # the error restarts from it; failed, the case goes to WholeEvent
+            ok, ex_end = self._spot_check(mod, f, cases[sus], pr, cnt, ph0[sus],
+                                          inc[:, sus], Ep[:, sus], ph_end[sus], big[sus],
+                                          None if exact is None else exact[sus])
+            bad[sus[~ok]] = True
+            acc = sus[ok]
+            fix = (acc, ex_end[ok] - ph_end[acc])
+            ph_end[acc] = ex_end[ok]
+            err[acc] = 0.0
+        if exact is not None:
+            err_end = np.abs(ph_end - exact)
+            bad |= np.any((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big), axis=1)
+            return dict(start=start, inc=inc, fix=fix, exit=exact - ph_end, end=None)
+        bad |= np.any(err > _MARCH_TOL * big, axis=1)
+        return dict(start=start, inc=inc, fix=fix, exit=None, end=(ph_end, err, big))
 
     def after_terms(self, cases=None, t_start=None):
         """As :meth:`WholeEvent.after_terms`; after :meth:`extremes` the default call (every
@@ -430,9 +465,21 @@ class RoadEvent(WholeEvent):
             cache[key] = (R, _moment_bound(mod, sj[:-1], delta, R))
         return cache[key]
 
-    def _road(self, sg, cnt):
+    def _road(self, n, sg, cnt):
         """Road height r (cnt, m) [m] and dr/dX (cnt, m) under every contact at the
-        segment's samples (slopes one-sided inside the segment's pieces)."""
+        segment's samples (slopes one-sided inside the segment's pieces), and the road's
+        part of F there, Re((Σ d2 r − Σ D L) Gᵀ) − K r (cnt, m) (speed independent;
+        cached per segment and count)."""
+        cache = self.__dict__.setdefault("_road_cache", {})
+        if (n, cnt) not in cache:
+            T = self.terms
+            r, rp = self._road_values(sg, cnt)
+            base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
+            bterm = (base.astype(complex).view(float) @ self._Gs) - r @ T.K_int.T
+            cache[(n, cnt)] = (r, rp, bterm)
+        return cache[(n, cnt)]
+
+    def _road_values(self, sg, cnt):
         m = self.terms.l.size
         r = np.tile(sg["level"], (cnt, 1))
         rp = np.zeros((cnt, m))
