@@ -83,19 +83,28 @@ def _bessel(z):
         return complex(v), float(abs(g * mpmath.diff(f, g) / v))
 
 
-def test_circular_arc_fallback_meets_the_bar():
+def test_circular_arc_bessel_route_meets_the_bar():
+    """The arc's Bessel route (dafgen/codegen/bessel.py) on the stress set, both sides of
+    every seam of its evaluator (the Taylor cells' grid lines and the edges of the Hankel
+    bands, |γ| = 2|w|) and the old fallback's band edges, against mpmath's besseli."""
     mod = daf("circular_arc")
-    assert mod.CLOSED_FORM is None and "no elementary closed form" in mod.METHOD
+    assert mod.CLOSED_FORM is None and "scaled Bessel I1" in mod.METHOD
     z = stress_points((), _radii(mod), seed=11, n=800)
     z = z[np.abs(z) < 1e12]   # mpmath's besseli is slow beyond; the rule is fixed there
     rng = np.random.default_rng(5)
-    for s in (10.0, 40.0, 160.0):           # the Laguerre band edges, |γ| − |Re γ| = s
-        a = np.geomspace(s / 2 + 1e-9, 1e4, 30)
-        c = s / a - 1
-        z = np.concatenate([z, a * (c + 1j * np.sqrt(1 - c * c))])
-    a = np.geomspace(2, 1e3, 40)                # around the Gauss–Jacobi region
+    th = rng.uniform(np.pi / 2, 1.5 * np.pi, 12)
+    for edge in (20.0, 22.0, 25.0, 30.0, 40.0, 60.0, 100.0, 250.0, 1000.0):   # |w| bands
+        for f in (1 - 1e-9, 1 + 1e-9):
+            z = np.concatenate([z, 2 * edge * f * np.exp(1j * th), [2j * edge * f]])
+    lines = 4.0 * np.arange(1, 11)                  # cell grid lines, Re w or Im w = 2k
+    y = rng.uniform(-40, 40, lines.size)
+    for f in (1 - 1e-9, 1 + 1e-9):
+        z = np.concatenate([z, -lines * f + 1j * y, y - 40 + 1j * lines * f,
+                            -rng.uniform(0, 40, lines.size) - 1j * lines * f])
+    a = np.geomspace(2, 1e3, 40)
     z = np.concatenate([z, -a + 1e-9j * a, -a, -a + 1j * rng.uniform(0, 5, 40), 45 * np.exp(
-        1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 40)) * (1 + 1e-9)])
+        1j * rng.uniform(np.pi / 2, 1.5 * np.pi, 40)) * (1 + 1e-9), rng.uniform(0, 3, 40)
+        + 1j * a])
     worst, where = _worst(mod.phi(z), z, _bessel)
     assert worst <= BAR, f"circular_arc: {worst:.3g} at {where}"
 

@@ -17,6 +17,7 @@ import numpy as np
 import sympy
 
 from dafgen.codegen import (
+    bessel,
     end_expansion,
     fallback,
     outer,
@@ -218,11 +219,14 @@ def build(source, rel_source, log=print, gates=True):
             route = special
         elif special_pieces.applies(valid):   # Gaussian and polynomial pieces: the same
             route = special_pieces
+        elif bessel.applies(valid):     # a circular arc: the scaled Bessel I1 closed form
+            route = bessel
         else:
             route = end_expansion if end_expansion.applies(valid) else fallback
         fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
         narrow = route.panel_width(valid) if route in (special, special_pieces) else None
-        pp = _partial(valid, source, say, algebraic=route is fallback, h_max=narrow)
+        # algebraic end series for phi_partial where r has algebraic ends (sqrt at the arc's)
+        pp = _partial(valid, source, say, algebraic=route in (fallback, bessel), h_max=narrow)
         # closed-form phi_partial where it holds (narrow Gaussian pieces)
         pp.context["refine"] = route is special and special.wants_refine(valid)
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],
