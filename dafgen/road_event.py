@@ -237,6 +237,14 @@ class RoadEvent(WholeEvent):
                 S += cnt
         Psi = np.empty((S, Nc, p), dtype=complex)
         F = np.empty((S, Nc, m))
+        dF = np.empty((S, Nc, m))
+        damped = bool(np.any(T.C_int != 0))
+        vm = np.repeat(v, m)  # the speed of every (case, output) column
+        # Re((λΨ) Gᵀ) as a real product, laid out as self._Gs
+        GL = T.G * lam[None, :]
+        Gls = np.empty_like(Gs)
+        Gls[0::2] = GL.real.T
+        Gls[1::2] = -GL.imag.T
         first = np.zeros(S, dtype=bool)
         last = np.zeros(S, dtype=bool)
         slot_seg = np.empty(S, dtype=int)
@@ -339,13 +347,21 @@ class RoadEvent(WholeEvent):
                 Ys[-1, acc] += coef[acc] * fix
             fixes.clear()
             # F at the samples: q = Ψ − Σ D L + Σ d2 r; F = Re(q Gᵀ) − K r − C ṙ
-            r, rp, bterm = self._road(n, sg, cnt)  # (cnt, m) road, dr/dX, F's road terms
+            r, rp, bterm, (dA, dB, dC) = self._road(n, sg, cnt)  # (cnt, m) road terms
             r_slot[sl], rp_slot[sl] = r, rp
-            Fc = (Psi[sl].reshape(-1, p).view(float) @ Gs).reshape(cnt, Nc, m)
+            Yf = Psi[sl].reshape(-1, p).view(float)
+            Fc = (Yf @ Gs).reshape(cnt, Nc, m)
             Fc.reshape(cnt, -1)[...] += np.tile(bterm, (1, Nc))  # (whole rows, as coef)
-            if np.any(T.C_int != 0):
+            if damped:
                 Fc -= v[None, :, None] * (rp @ T.C_int.T)[:, None, :]
             F[sl] = Fc
+            # F′ at the samples (the brackets of the candidates)
+            dFc = (Yf @ Gls).reshape(cnt, -1)
+            dFc += np.tile(dA, (1, Nc))
+            dFc += np.tile(dB, (1, Nc)) * vm
+            if damped:
+                dFc -= np.tile(dC, (1, Nc)) * (vm * vm)
+            dF[sl] = dFc.reshape(cnt, Nc, m)
             # per segment (while in cache): extremes and the largest curvature margin, so the
             # candidate search can skip the (segment, case) blocks that cannot hold one
             d2 = np.abs(Fc[2:] - 2.0 * Fc[1:-1] + Fc[:-2])
@@ -361,7 +377,7 @@ class RoadEvent(WholeEvent):
         if not hasattr(self, "_P_end"):
             self._P_end = np.zeros((self.N, p), dtype=complex)
         self._P_end[cases] = P  # the exact state at the last exit (after_terms)
-        self._ctx.update(first=first, last=last, F=F, r_slot=r_slot, rp_slot=rp_slot)
+        self._ctx.update(first=first, last=last, F=F, dF=dF, r_slot=r_slot, rp_slot=rp_slot)
         self._search(cases, F, first, last, h, out, seg_stats)
         self._free(cases, free, out)
         del self._ctx
@@ -473,16 +489,23 @@ class RoadEvent(WholeEvent):
         cache = self.__dict__.setdefault("_road_cache", {})
         if (n, cnt) not in cache:
             T = self.terms
-            r, rp = self._road_values(sg, cnt)
+            r, rp, rpp = self._road_values(sg, cnt)
             base = -(T.D @ sg["level"]) + r @ T.d2.T  # (cnt, p)
             bterm = (base.astype(complex).view(float) @ self._Gs) - r @ T.K_int.T
-            cache[(n, cnt)] = (r, rp, bterm)
+            # F′ = Re((λΨ) Gᵀ) + A + v B − v² C (q′ = λq + d1 r + d2 ṙ, ṙ = v r_X, r̈ = v² r_XX)
+            dterm = ((T.lam * base + r @ T.d1.T).astype(complex).view(float) @ self._Gs,
+                     ((rp @ T.d2.T).astype(complex).view(float) @ self._Gs) - rp @ T.K_int.T,
+                     rpp @ T.C_int.T)
+            cache[(n, cnt)] = (r, rp, bterm, dterm)
         return cache[(n, cnt)]
 
     def _road_values(self, sg, cnt):
+        """r (cnt, m) [m], dr/dX and d²r/dX² (C_int ≠ 0 only, else 0) at the samples."""
         m = self.terms.l.size
+        damped = bool(np.any(self.terms.C_int != 0))
         r = np.tile(sg["level"], (cnt, 1))
         rp = np.zeros((cnt, m))
+        rpp = np.zeros((cnt, m))
         for pr in sg["pairs"]:
             mod = self.features[pr["f"]]["mod"]
             sj = np.linspace(pr["sa"], pr["sb"], cnt)
@@ -490,7 +513,10 @@ class RoadEvent(WholeEvent):
             r[:, pr["i"]] += pr["a"] * np.asarray(mod.shape(sj), dtype=float)
             s_sl = np.where((sj >= pr["hi"]) & (pr["hi"] < 1.0), pr["hi"] - _EDGE, sj)
             rp[:, pr["i"]] += pr["a"] / pr["b"] * np.asarray(mod.slope(s_sl), dtype=float)
-        return r, rp
+            if damped:
+                rpp[:, pr["i"]] += pr["a"] / (pr["b"] * pr["b"]) * _second_derivative(
+                    mod, np.clip(sj, pr["lo"], pr["hi"]), pr["lo"], pr["hi"])
+        return r, rp, rpp
 
     # ------------------------------------------------------------------ carried values
     def _pair_table(self):
@@ -637,16 +663,10 @@ class RoadEvent(WholeEvent):
         def t_of(r, c):
             return Xs[r] / v[c]
 
-        allr = np.concatenate([f_[1] for f_ in found])
-        allc = np.concatenate([f_[2] for f_ in found])
-        # F′ at the candidates and their neighbours (τ = 0 from the kept Ψ)
-        rows_all = np.concatenate([allr, np.maximum(allr - 1, 0), np.minimum(allr + 1, S - 1)])
-        cols_all = np.concatenate([allc, allc, allc])
-        flat = np.unique(rows_all * Nc + cols_all)
-        _, dU = self._carried(flat // Nc, flat % Nc, np.zeros(flat.size))
+        dFs = ctx["dF"]  # F′ at the samples (kept by the march)
 
         def dF(r, c, o):
-            return dU[np.searchsorted(flat, r * Nc + c), o]
+            return dFs[r, c, o]
 
         br = []
         for sign, rr, cc, oo in found:
