@@ -285,10 +285,10 @@ class RoadEvent(WholeEvent):
             if wkey not in wcache:
                 dt = Lt / (cnt - 1)
                 z = dt[:, None] * lam  # (Nc, p) = γδ of every pair
-                E, W = _gl_weights(z)  # e^{γδ}, (Nc, p, M)
+                E, W = _gl_weights(z)  # e^{γδ}, (M, Nc, p)
                 az_max = np.max(np.abs(z), axis=0)  # (p,)
                 # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: inc = R @ Wr
-                Wr = np.ascontiguousarray(W.transpose(2, 0, 1)).reshape(_GL_X.size, -1)
+                Wr = W.reshape(_GL_X.size, -1)
                 Ep = np.cumprod(np.broadcast_to(E, (cnt - 1, Nc, p)), axis=0)  # E^1 … E^(n−1)
                 wcache[wkey] = (E, Wr.view(float), az_max, Ep)
             E, Wr, az_max, Ep = wcache[wkey]
@@ -537,63 +537,89 @@ class RoadEvent(WholeEvent):
             self._ptab = t
         return self._ptab
 
-    def _carried(self, rows, cols, tau):
-        """F, F′ (k, m) at τ [s] after the kept samples (slot rows, chunk-local case cols),
-        inside the same segment: Ψ carried by the Gauss–Legendre step of the march
-        (Ψ itself where τ = 0)."""
+    def _evaluate(self, c, t, t_ref, deriv=False, phis=None, curv=None):
+        ctx = getattr(self, "_ctx", None)
+        if ctx is None or phis is None or "base" not in phis[0]:
+            return super()._evaluate(c, t, t_ref, deriv, phis, curv)
+        F, dF = self._carried_brackets(phis[0]["base"], t - phis[0]["base_t"])
+        return (F, dF) if deriv else F
+
+    def _bracket_table(self, rows, cols):
+        """Per bracket (left sample: slot ``rows``, chunk-local case ``cols``) what every
+        iterate inside it uses: Ψ there, the speed, the level under each contact, and per
+        shape module the (bracket, pair) entries of its segment (contact, a, a D, s at the
+        sample, piece, v/b)."""
         T = self.terms
-        lam = T.lam
         ctx = self._ctx
         pt = self._pair_table()
-        vv = ctx["v"][cols]
-        k = rows.size
         segn = ctx["slot_seg"][rows]
         jj = ctx["slot_j"][rows]
         cnt = ctx["cnt_of"][segn]
-        damped = bool(np.any(T.C_int != 0))
-        psi = ctx["Psi"][rows, cols]
-        nz = np.flatnonzero(tau != 0.0)
-        if nz.size:
-            Et, W = _gl_weights(tau[nz, None] * lam)  # (k', p, M)
-            psi[nz] *= Et
-            wpos = np.full(k, -1)
-            wpos[nz] = np.arange(nz.size)
-        level = pt["level"][segn]  # (k, m)
-        # at τ = 0 the road is the sample's (kept); inside a step it is evaluated
-        r = ctx["r_slot"][rows]
-        rp = ctx["rp_slot"][rows]
-        rpp = np.zeros(r.shape)
-        # every (row, pair of its segment) entry
+        vv = ctx["v"][cols]
         ne = pt["ne"][segn]
-        rep = np.repeat(np.arange(k), ne)
+        rep = np.repeat(np.arange(rows.size), ne)
         e = pt["e0"][segn][rep] + (np.arange(rep.size) - np.repeat(np.cumsum(ne) - ne, ne))
+        mods = {}
+        for fi, f in enumerate(self.features):
+            mods.setdefault(id(f["mod"]), (f["mod"], []))[1].append(fi)
+        groups = []
         ef = pt["f"][e]
-        moved = tau[rep] != 0.0
-        if nz.size:
-            r[nz] = level[nz]
-            rp[nz] = 0.0
-        for fi in np.unique(ef):
-            w = np.flatnonzero(ef == fi)
+        for mod, fis in mods.values():
+            w = np.flatnonzero(np.isin(ef, fis))
+            if w.size == 0:
+                continue
             rw, ew = rep[w], e[w]
-            mod = self.features[fi]["mod"]
             sa, sb_, lo, hi = pt["sa"][ew], pt["sb"][ew], pt["lo"][ew], pt["hi"][ew]
             a, b, i = pt["a"][ew], pt["b"][ew], pt["i"][ew]
             jr, cr = jj[rw], cnt[rw]
             s0 = np.where(jr == cr - 1, sb_, sa + (sb_ - sa) * jr / (cr - 1))
-            d = tau[rw] * vv[rw] / b
-            mv = moved[w]
+            groups.append(dict(mod=mod, br=rw, i=i, a=a, b=b, lo=lo, hi=hi, s0=s0,
+                               vb=vv[rw] / b, coef=a[:, None] * T.D[:, i].T,
+                               dup=np.unique(rw).size < rw.size))
+        return dict(psi=ctx["Psi"][rows, cols], v=vv, level=pt["level"][segn],
+                    groups=groups, n=rows.size)
+
+    def _carried_brackets(self, ids, tau):
+        """F, F′ (k, m) at τ > 0 [s] after the left samples of brackets ``ids`` (inside
+        their steps; _bracket_table): Ψ carried by the Gauss–Legendre step of the march, the
+        road evaluated there (as :meth:`_carried`)."""
+        T = self.terms
+        lam = T.lam
+        tab = self._ctx["brackets"]
+        k = ids.size
+        damped = bool(np.any(T.C_int != 0))
+        vv = tab["v"][ids]
+        Et, W = _gl_weights(tau[:, None] * lam)  # (M, k, p)
+        psi = tab["psi"][ids] * Et
+        level = tab["level"][ids]
+        r = level.copy()
+        rp = np.zeros(r.shape)
+        rpp = np.zeros(r.shape) if damped else None
+        pos = np.full(tab["n"], -1)
+        pos[ids] = np.arange(k)
+        for g in tab["groups"]:
+            loc = pos[g["br"]]
+            sel = np.flatnonzero(loc >= 0)
+            if sel.size == 0:
+                continue
+            rl = loc[sel]
+            mod = g["mod"]
+            s0, lo, hi = g["s0"][sel], g["lo"][sel], g["hi"][sel]
+            a, b, i = g["a"][sel], g["b"][sel], g["i"][sel]
+            d = tau[rl] * g["vb"][sel]
+            R = np.asarray(mod.shape(s0[:, None] + d[:, None] * _GL_X), dtype=float)
+            inc = g["coef"][sel] * np.einsum("km,mkp->kp", R, W[:, rl])
+            if g["dup"]:  # two contacts of a bracket on features of this module
+                np.add.at(psi, rl, inc)
+            else:
+                psi[rl] += inc
+            # (a contact is on one feature at a time: the (bracket, contact) are distinct)
             s = np.clip(s0 + d, lo, hi)
-            if np.any(mv):
-                coef = a[mv, None] * T.D[:, i[mv]].T  # (k_w, p)
-                R = np.asarray(mod.shape(s0[mv, None] + d[mv, None] * _GL_X), dtype=float)
-                inc = coef * np.einsum("km,kpm->kp", R, W[wpos[rw[mv]]])
-                _scatter_add(psi, rw[mv], inc)
-                sm, rm, im = s[mv], rw[mv], i[mv]
-                r[rm, im] += a[mv] * np.asarray(mod.shape(sm), dtype=float)
-                s_sl = np.where((sm >= hi[mv]) & (hi[mv] < 1.0), hi[mv] - _EDGE, sm)
-                rp[rm, im] += a[mv] / b[mv] * np.asarray(mod.slope(s_sl), dtype=float)
+            r[rl, i] += a * np.asarray(mod.shape(s), dtype=float)
+            s_sl = np.where((s >= hi) & (hi < 1.0), hi - _EDGE, s)
+            rp[rl, i] += a / b * np.asarray(mod.slope(s_sl), dtype=float)
             if damped:
-                rpp[rw, i] += a / (b * b) * _second_derivative(mod, s, lo, hi)
+                rpp[rl, i] += a / (b * b) * _second_derivative(mod, s, lo, hi)
         rdot = rp * vv[:, None]  # dr/dt
         q = psi - level @ T.D.T + r @ T.d2.T
         F = (q @ T.G.T).real - r @ T.K_int.T - rdot @ T.C_int.T
@@ -602,16 +628,6 @@ class RoadEvent(WholeEvent):
         if damped:
             dF -= (rpp * (vv * vv)[:, None]) @ T.C_int.T
         return F, dF
-
-    def _evaluate(self, c, t, t_ref, deriv=False, phis=None, curv=None):
-        ctx = getattr(self, "_ctx", None)
-        if ctx is None or phis is None or "base" not in phis[0]:
-            return super()._evaluate(c, t, t_ref, deriv, phis, curv)
-        base = phis[0]["base"]
-        Nc = ctx["v"].size
-        rows, cols = base // Nc, base % Nc
-        F, dF = self._carried(rows, cols, t - phis[0]["base_t"])
-        return (F, dF) if deriv else F
 
     # ------------------------------------------------------------------ the search
     def _search(self, cases, F, first, last, h, out, seg_stats):
@@ -677,11 +693,13 @@ class RoadEvent(WholeEvent):
             ok = ~(first[rr] & last[rr])
             br.append((il[ok], ir[ok], cc[ok], oo[ok], np.full(np.count_nonzero(ok), sign)))
         il, ir, ic, io, sg = (np.concatenate(x) for x in zip(*br, strict=True))
-        base = il * Nc + ic
+        ga, gb = sg * dF(il, ic, io), sg * dF(ir, ic, io)
+        # what the iterates of a bracket share (its left sample's Ψ, segment, pairs), once;
+        # _evaluate gets the bracket numbers as ``base``
+        ctx["brackets"] = self._bracket_table(il, ic)
         t_val, val = self._refine(ic, t_of(il, ic), t_of(ir, ic), t_of(il, ic), io, sg, h,
-                                  sg * F[il, ic, io], sg * F[ir, ic, io], sg * dF(il, ic, io),
-                                  sg * dF(ir, ic, io), base=base,
-                                  phis=[dict(Phi=None, map=None)])
+                                  sg * F[il, ic, io], sg * F[ir, ic, io], ga, gb,
+                                  base=np.arange(il.size), phis=[dict(Phi=None, map=None)])
         for sign, rr, cc, oo in found:
             k = sg == sign
             all_case = cases[np.concatenate([cc, ic[k]])]
@@ -761,16 +779,21 @@ assert _GL_X.size % 2 == 0 and np.allclose(_GL_X[::-1], _GL_1X, rtol=0, atol=1e-
 
 
 def _gl_weights(z):
-    """e^{z} and the march's Gauss–Legendre weights z w_m e^{z(1−x_m)} (z.shape + (M,)),
+    """e^{z} and the march's Gauss–Legendre weights z w_m e^{z(1−x_m)} ((M,) + z.shape),
     with 1 + M/2 complex exponentials instead of 1 + M: the nodes are symmetric,
     1 − x_m = x_{M−1−m} (to rounding), so e^{z(1−x_m)} is e^{z x_{M−1−m}} for the upper half
-    and e^{z}/e^{z x_m} for the lower half."""
+    and e^{z}/e^{z x_m} for the lower half. Node first: every operation runs over whole
+    contiguous arrays of z's shape (a short trailing node axis is several times slower)."""
     E = np.exp(z)
-    lo = np.exp(z[..., None] * _GL_X[:_HALF])  # e^{z x_m}, m < M/2
-    ex = np.empty(z.shape + (_GL_X.size,), dtype=complex)
-    ex[..., _HALF:] = lo[..., ::-1]  # e^{z(1 − x_m)} = e^{z x_{M−1−m}}, m ≥ M/2
-    np.divide(E[..., None], lo, out=ex[..., :_HALF])  # e^{z(1 − x_m)} = e^z / e^{z x_m}
-    ex *= z[..., None] * _GL_W
+    M = _GL_X.size
+    ex = np.empty((M,) + z.shape, dtype=complex)
+    for m in range(_HALF):
+        e = ex[M - 1 - m]
+        np.multiply(z, _GL_X[m], out=e)
+        np.exp(e, out=e)  # e^{z(1 − x_{M−1−m})} = e^{z x_m}
+        np.divide(E, e, out=ex[m])  # e^{z(1 − x_m)} = e^z / e^{z x_m}
+    for m in range(M):
+        ex[m] *= z * _GL_W[m]
     return E, ex
 
 
