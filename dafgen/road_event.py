@@ -289,7 +289,10 @@ class RoadEvent(WholeEvent):
                 az_max = np.max(np.abs(z), axis=0)  # (p,)
                 # the Gauss–Legendre weights as a real (M, Nc·p·2) matrix: inc = R @ Wr
                 Wr = W.reshape(_GL_X.size, -1)
-                Ep = np.cumprod(np.broadcast_to(E, (cnt - 1, Nc, p)), axis=0)  # E^1 … E^(n−1)
+                Ep = np.empty((cnt - 1, Nc, p), dtype=complex)  # E^1 … E^(n−1)
+                Ep[0] = E
+                for j in range(1, cnt - 1):  # (~7 × faster than np.cumprod here)
+                    np.multiply(Ep[j - 1], E, out=Ep[j])
                 wcache[wkey] = (E, Wr.view(float), az_max, Ep)
             E, Wr, az_max, Ep = wcache[wkey]
             # Ψ = P + Σ_on a D Φ marched as a whole: Ψ_j = e^{γδ} Ψ_{j−1} + Σ a D inc_j; the
@@ -400,19 +403,22 @@ class RoadEvent(WholeEvent):
             ph0, err0, big0 = start
         inc = (R @ Wr).view(complex).reshape(cnt - 1, Nc, p)  # steps 1 … n−1
         ph_end = Ep[-1] * ph0 + inc[-1]
-        if cnt > 2:
-            ph_end += np.einsum("jcp,jcp->cp", Ep[cnt - 3::-1], inc[:-1])
+        for j in range(cnt - 2):  # Σ_j E^{n−2−j} inc_j (a loop: ~2 × faster than einsum)
+            ph_end += Ep[cnt - 3 - j] * inc[j]
         # scale of the tolerance: the largest |Φ| at the pair's segment ends so far
         # (a smaller scale than the largest over the passage: a stricter test)
         big = np.maximum(big0, np.maximum(np.abs(ph0), np.abs(ph_end)))
         # quadrature (moment bound) and rounding of the recurrence
         # (the bound grows with |z|: evaluated at the chunk's largest |z| per mode)
-        err = err0 + az_max * _poly_bound(mom, az_max) + (8 * cnt * _EPS) * big
+        err = (8 * cnt * _EPS) * big
+        err += err0
+        # (a (p,) row added as whole rows: a short broadcast axis is several times slower)
+        err.reshape(-1)[...] += np.tile(az_max * _poly_bound(mom, az_max), Nc)
         exact = f["phi1"][cases] if pr["sb"] == 1.0 else None
         if exact is not None:
             big = np.maximum(big, np.abs(exact))
         fix = None
-        sus = np.flatnonzero(np.any(err > _MARCH_TOL * big, axis=1) & ~bad)
+        sus = np.flatnonzero(_rany(err > _MARCH_TOL * big) & ~bad)
         if sus.size:
             # the bound (an upper bound, pessimistic for steep shapes such as the
             # gaussian) does not prove it: the general engine's own test on these
@@ -429,9 +435,9 @@ class RoadEvent(WholeEvent):
             err[acc] = 0.0
         if exact is not None:
             err_end = np.abs(ph_end - exact)
-            bad |= np.any((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big), axis=1)
+            bad |= _rany((err > _MARCH_TOL * big) | (err_end > _MARCH_TOL * big))
             return dict(start=start, inc=inc, fix=fix, exit=exact - ph_end, end=None)
-        bad |= np.any(err > _MARCH_TOL * big, axis=1)
+        bad |= _rany(err > _MARCH_TOL * big)
         return dict(start=start, inc=inc, fix=fix, exit=None, end=(ph_end, err, big))
 
     def after_terms(self, cases=None, t_start=None):
@@ -608,7 +614,10 @@ class RoadEvent(WholeEvent):
             a, b, i = g["a"][sel], g["b"][sel], g["i"][sel]
             d = tau[rl] * g["vb"][sel]
             R = np.asarray(mod.shape(s0[:, None] + d[:, None] * _GL_X), dtype=float)
-            inc = g["coef"][sel] * np.einsum("km,mkp->kp", R, W[:, rl])
+            inc = W[0, rl] * R[:, 0, None]  # Σ_m R_m W_m (a loop: ~3 × faster than einsum)
+            for mm in range(1, _GL_X.size):
+                inc += W[mm, rl] * R[:, mm, None]
+            inc *= g["coef"][sel]
             if g["dup"]:  # two contacts of a bracket on features of this module
                 np.add.at(psi, rl, inc)
             else:
@@ -656,7 +665,7 @@ class RoadEvent(WholeEvent):
                 # best (margin ≤ the segment's largest): blocks whose extreme cannot reach it
                 # have none (the same candidates as a search of every sample)
                 ext = mx if sign > 0 else -mn
-                cs = np.flatnonzero(np.any(ext + mg >= floor, axis=1))
+                cs = np.flatnonzero(_rany(ext + mg >= floor))
                 if cs.size == 0:
                     continue
                 A = sign * F[s0:s0 + n_][:, cs, :]  # (n, k, m)
@@ -747,7 +756,7 @@ class RoadEvent(WholeEvent):
         # (the window extremes so far, which include both ends' values) are not searched.
         # Two rounds: first the stretch of each (case, output) whose bound exceeds its floors
         # most, then the others against the floors that round has raised
-        env = np.sum(np.abs(c), axis=1)
+        env = _rsum(np.abs(c))
         fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
         excess = np.maximum(off + env - fhi, flo - (off - env)).reshape(nf, Nc * m)
         first = np.argmax(excess, axis=0) * (Nc * m) + np.arange(Nc * m)
@@ -795,6 +804,23 @@ def _gl_weights(z):
     for m in range(M):
         ex[m] *= z * _GL_W[m]
     return E, ex
+
+
+def _rany(x):
+    """x.any(axis=1) for a short second axis (modes, contacts), column by column: numpy's
+    reduction over a short trailing axis is ~8 × slower."""
+    out = x[:, 0].copy()
+    for k in range(1, x.shape[1]):
+        out |= x[:, k]
+    return out
+
+
+def _rsum(x):
+    """x.sum(axis=1) for a short second axis, column by column (as _rany), in column order."""
+    out = x[:, 0].copy()
+    for k in range(1, x.shape[1]):
+        out += x[:, k]
+    return out
 
 
 def _scatter_add(out, rows, vals):
