@@ -752,11 +752,12 @@ class RoadEvent(WholeEvent):
         off = off.reshape(-1)
         Lr = np.repeat(L.reshape(-1), m)
         t0 = np.repeat(ta.reshape(-1), m)
-        # |F − offset| ≤ Σ|c| on the stretch (Re λ ≤ 0): rows that cannot beat the floors
-        # (the window extremes so far, which include both ends' values) are not searched.
-        # Two rounds: first the stretch of each (case, output) whose bound exceeds its floors
-        # most, then the others against the floors that round has raised
-        env = _rsum(np.abs(c))
+        # |F − offset| ≤ B on the stretch (_stretch_bound: Σ|c|, or less for modes of close
+        # frequencies): rows that cannot beat the floors (the window extremes so far, which
+        # include both ends' values) are not searched. Two rounds: first the stretch of each
+        # (case, output) whose bound exceeds its floors most, then the others against the
+        # floors that round has raised
+        env = _stretch_bound(c, lam, Lr, off)
         fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
         excess = np.maximum(off + env - fhi, flo - (off - env)).reshape(nf, Nc * m)
         first = np.argmax(excess, axis=0) * (Nc * m) + np.arange(Nc * m)
@@ -804,6 +805,33 @@ def _gl_weights(z):
     for m in range(M):
         ex[m] *= z * _GL_W[m]
     return E, ex
+
+
+def _stretch_bound(c, lam, L, off):
+    """B (n,) ≥ |F(τ) − off| for 0 ≤ τ ≤ L, F = off + Re Σ_k c_k e^{λ_k τ} (rows of c (n, p),
+    Re λ ≤ 0), the smaller of Σ_k|c_k| and the **pair bound**: with the modes sorted by
+    frequency and taken in pairs (k, l), Δ = λ_l − λ_k,
+
+        |c_k e^{λ_k τ} + c_l e^{λ_l τ}| = e^{Re λ_k τ} |c_k + c_l + c_l (e^{Δτ} − 1)|
+                                         ≤ |c_k + c_l| + |c_l| (e^{|Δ|L} − 1)
+
+    (|e^{z} − 1| ≤ e^{|z|} − 1; factoring out e^{λ_l τ} instead gives |c_k| in place of
+    |c_l|: the smaller is taken), plus |c| of an odd mode left over. Two modes of nearly
+    the same frequency (a vehicle's two wheel hops, its bounce and pitch) whose amplitudes
+    nearly cancel at the start of the stretch, as the force's continuity often makes them,
+    are so bounded by about their sum rather than the sum of their moduli. A relative 1e-12
+    of |off| + Σ|c| covers rounding."""
+    a = np.abs(c)
+    total = _rsum(a)
+    order = np.argsort(lam.imag, kind="stable")
+    pb = np.zeros(c.shape[0])
+    for j in range(0, order.size - 1, 2):
+        k, l_ = order[j], order[j + 1]
+        grow = np.expm1(abs(lam[l_] - lam[k]) * L)
+        pb += np.abs(c[:, k] + c[:, l_]) + np.minimum(a[:, k], a[:, l_]) * grow
+    if order.size % 2:
+        pb += a[:, order[-1]]
+    return np.minimum(total, pb) + 1e-12 * (np.abs(off) + total)
 
 
 def _rany(x):

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dafgen.road_event as re_mod
 from dafgen import models
@@ -210,3 +212,32 @@ def test_unsorted_repeated_and_too_slow_speeds(monkeypatch):
     monkeypatch.setattr(re_mod, "_CHUNK_BYTES", 2e5)
     w, _, _ = _compare(veh, road, v)
     assert w <= 1e-9, w
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 2 ** 32 - 1), st.floats(1e-3, 3.0),
+       st.sampled_from(["spread", "close", "undamped", "real"]))
+def test_stretch_bound_holds_on_dense_samples(p, seed, L, kind):
+    """_stretch_bound (the free stretches' prune: Σ|c| or the pair bound for modes of close
+    frequencies) is ≥ |F − off| at 20001 points of [0, L] for random amplitudes and modes,
+    including near-equal frequencies (where the pair bound is tighter than Σ|c|), undamped
+    and real (overdamped) modes; and it is Σ|c| at most."""
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(1.0, 150.0, p)
+    if kind == "close":
+        w = np.repeat(w[: (p + 1) // 2], 2)[:p] + rng.uniform(-1.0, 1.0, p)
+    a = -rng.uniform(0.0, 10.0, p)
+    if kind == "undamped":
+        a[rng.integers(p)] = 0.0
+    if kind == "real":
+        w[rng.integers(p)] = 0.0
+    lam = a + 1j * np.abs(w)
+    c = rng.normal(size=(3, p)) + 1j * rng.normal(size=(3, p))
+    if kind == "close" and p > 1:  # amplitudes that nearly cancel at τ = 0
+        c[:, 1] = -c[:, 0] * (1 + 0.01 * rng.normal())
+    off = rng.normal(size=3)
+    tau = np.linspace(0.0, L, 20001)
+    F = off[:, None] + np.real(c @ np.exp(np.multiply.outer(lam, tau)))
+    B = re_mod._stretch_bound(c, lam, np.full(3, L), off)
+    assert np.all(np.max(np.abs(F - off[:, None]), axis=1) <= B)
+    assert np.all(B <= np.sum(np.abs(c), axis=1) * (1 + 1e-11) + 1e-11 * np.abs(off))
