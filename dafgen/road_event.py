@@ -735,29 +735,34 @@ class RoadEvent(WholeEvent):
         v = self._ctx["v"]
         Nc = v.size
         nf = len(free)
-        c = np.empty((nf, Nc, m, p), dtype=complex)
-        off = np.empty((nf, Nc, m))
-        L = np.empty((nf, Nc))
-        ta = np.empty((nf, Nc))
+        # the amplitudes mode first, rows ordered (stretch, output, case): every operation
+        # below runs over whole contiguous rows (products of a P column with a G entry)
+        cT = np.empty((p, nf, m, Nc), dtype=complex)
+        off = np.empty((nf, m, Nc))
+        L = np.empty((nf, 1, Nc))
+        ta = np.empty((nf, 1, Nc))
         for k, (n, P) in enumerate(free):
             sg = self._segs[n]
-            c[k] = P[:, None, :] * T.G[None, :, :]
+            for j in range(p):
+                for o in range(m):
+                    np.multiply(P[:, j], T.G[o, j], out=cT[j, k, o])
             q_inf = -(T.d1 @ sg["level"]) / lam
-            off[k] = ((T.G @ q_inf).real - T.K_int @ sg["level"])[None, :]
+            off[k] = ((T.G @ q_inf).real - T.K_int @ sg["level"])[:, None]
             L[k] = (sg["Xb"] - sg["Xa"]) / v
             ta[k] = sg["Xa"] / v
-        cs = np.broadcast_to(cases[None, :, None], (nf, Nc, m)).reshape(-1)
-        os_ = np.broadcast_to(np.arange(m)[None, None, :], (nf, Nc, m)).reshape(-1)
-        c = c.reshape(-1, p)
+        shape = (nf, m, Nc)
+        cs = np.broadcast_to(cases[None, None, :], shape).reshape(-1)
+        os_ = np.broadcast_to(np.arange(m)[None, :, None], shape).reshape(-1)
+        cT = cT.reshape(p, -1)
         off = off.reshape(-1)
-        Lr = np.repeat(L.reshape(-1), m)
-        t0 = np.repeat(ta.reshape(-1), m)
+        Lr = np.broadcast_to(L, shape).reshape(-1)
+        t0 = np.broadcast_to(ta, shape).reshape(-1)
         # |F − offset| ≤ B on the stretch (_stretch_bound: Σ|c|, or less for modes of close
         # frequencies): rows that cannot beat the floors (the window extremes so far, which
         # include both ends' values) are not searched. Two rounds: first the stretch of each
         # (case, output) whose bound exceeds its floors most, then the others against the
         # floors that round has raised
-        env = _stretch_bound(c, lam, Lr, off)
+        env = _stretch_bound(cT, lam, Lr, off)
         fhi, flo = out["window_max"][cs, os_], out["window_min"][cs, os_]
         excess = np.maximum(off + env - fhi, flo - (off - env)).reshape(nf, Nc * m)
         first = np.argmax(excess, axis=0) * (Nc * m) + np.arange(Nc * m)
@@ -771,8 +776,9 @@ class RoadEvent(WholeEvent):
             act, fhi, flo = rows[keep], fhi[keep], flo[keep]
             if act.size == 0:
                 continue
-            fmax, tmax, fmin, tmin = signed_extremes(c[act], lam, off[act], Lr[act],
-                                                     chunk=8192, floor_hi=fhi, floor_lo=flo)
+            fmax, tmax, fmin, tmin = signed_extremes(np.ascontiguousarray(cT[:, act].T), lam,
+                                                     off[act], Lr[act], chunk=8192,
+                                                     floor_hi=fhi, floor_lo=flo)
             hi = fmax > fhi  # only a better value changes the window
             lo = fmin < flo
             none = np.full(act.size, -1)
@@ -808,8 +814,9 @@ def _gl_weights(z):
 
 
 def _stretch_bound(c, lam, L, off):
-    """B (n,) ≥ |F(τ) − off| for 0 ≤ τ ≤ L, F = off + Re Σ_k c_k e^{λ_k τ} (rows of c (n, p),
-    Re λ ≤ 0), the smaller of Σ_k|c_k| and the **pair bound**: with the modes sorted by
+    """B (n,) ≥ |F(τ) − off| for 0 ≤ τ ≤ L, F = off + Re Σ_k c_k e^{λ_k τ} (c given mode
+    first, (p, n); Re λ ≤ 0), the smaller of Σ_k|c_k| and the **pair bound**: with the modes
+    sorted by
     frequency and taken in pairs (k, l), Δ = λ_l − λ_k,
 
         |c_k e^{λ_k τ} + c_l e^{λ_l τ}| = e^{Re λ_k τ} |c_k + c_l + c_l (e^{Δτ} − 1)|
@@ -822,15 +829,15 @@ def _stretch_bound(c, lam, L, off):
     are so bounded by about their sum rather than the sum of their moduli. A relative 1e-12
     of |off| + Σ|c| covers rounding."""
     a = np.abs(c)
-    total = _rsum(a)
+    total = a.sum(axis=0)
     order = np.argsort(lam.imag, kind="stable")
-    pb = np.zeros(c.shape[0])
+    pb = np.zeros(c.shape[1])
     for j in range(0, order.size - 1, 2):
         k, l_ = order[j], order[j + 1]
         grow = np.expm1(abs(lam[l_] - lam[k]) * L)
-        pb += np.abs(c[:, k] + c[:, l_]) + np.minimum(a[:, k], a[:, l_]) * grow
+        pb += np.abs(c[k] + c[l_]) + np.minimum(a[k], a[l_]) * grow
     if order.size % 2:
-        pb += a[:, order[-1]]
+        pb += a[order[-1]]
     return np.minimum(total, pb) + 1e-12 * (np.abs(off) + total)
 
 

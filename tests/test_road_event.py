@@ -238,6 +238,6 @@ def test_stretch_bound_holds_on_dense_samples(p, seed, L, kind):
     off = rng.normal(size=3)
     tau = np.linspace(0.0, L, 20001)
     F = off[:, None] + np.real(c @ np.exp(np.multiply.outer(lam, tau)))
-    B = re_mod._stretch_bound(c, lam, np.full(3, L), off)
+    B = re_mod._stretch_bound(c.T, lam, np.full(3, L), off)
     assert np.all(np.max(np.abs(F - off[:, None]), axis=1) <= B)
     assert np.all(B <= np.sum(np.abs(c), axis=1) * (1 + 1e-11) + 1e-11 * np.abs(off))
