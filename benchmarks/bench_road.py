@@ -24,7 +24,9 @@ walk heights, fixed seed):
    road march (``dafgen.road_event.RoadEvent``, what ``traverse`` uses for a road of library
    features at many speeds); against the general engine (``engine="general"``) on
    ``--road-general-speeds`` (1000) of those speeds in the same run (seconds per speed, the
-   ratio, the largest relative difference of event_peak, max_load, min_load).
+   ratio, the largest relative difference of event_peak, max_load, min_load); best of 3 runs
+   after a warm-up, and again with ``--workers`` processes (best of 3); the load average is
+   printed with each figure (the machine may be shared).
 
 Run: ``python benchmarks/bench_road.py [--speeds N] [--event-speeds N] [--general-speeds N]``.
 """
@@ -32,6 +34,7 @@ Run: ``python benchmarks/bench_road.py [--speeds N] [--event-speeds N] [--genera
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -160,10 +163,16 @@ def part5(args, hc):
     vr = np.linspace(5.0, 35.0, args.road_speeds)
     vgr = vr[np.linspace(0, vr.size - 1, min(args.road_general_speeds, vr.size)).astype(int)]
     _ = traverse(hc, road, vr[:20]).event_peak  # warm-up (imports, first allocations)
-    c0, w0 = time.process_time(), time.perf_counter()
-    rd = traverse(hc, road, vr)
-    ep_r, lo_r = rd.event_peak, rd.lift_off
-    w1, c1 = time.perf_counter(), time.process_time()
+    runs = []  # best of 3 (the machine may be shared: the load average is printed)
+    for _ in range(3):
+        c0, w0 = time.process_time(), time.perf_counter()
+        rd = traverse(hc, road, vr)
+        ep_r, lo_r = rd.event_peak, rd.lift_off
+        w1, c1 = time.perf_counter(), time.process_time()
+        runs.append((w1 - w0, c1 - c0))
+    wall_1 = min(r[0] for r in runs)
+    cpu_1 = min(r[1] for r in runs)
+    w0, w1, c0, c1 = 0.0, wall_1, 0.0, cpu_1
     g0 = time.perf_counter()
     gen = traverse(hc, road, vgr, engine="general")
     gp = gen.event_peak
@@ -175,10 +184,13 @@ def part5(args, hc):
                      / np.max(np.abs(gen.min_load))))
     assert np.array_equal(gen.lift_off, lo_r[sel])
     per_r = (w1 - w0) / vr.size
+    load = os.getloadavg()[0]
     print(f"5. road of 10 library features ({rd.engine} engine): {vr.size} speeds in "
-          f"{w1 - w0:.2f} s wall, {c1 - c0:.2f} s CPU ({per_r * 1e3:.3f} ms per speed; target "
-          f"1 s for 1e4); general engine {per_g * 1e3:.2f} ms per speed ({vgr.size} speeds, "
-          f"same run): {per_g / per_r:.1f} × faster, largest relative difference {diff:.1e}")
+          f"{w1 - w0:.2f} s wall, {c1 - c0:.2f} s CPU (best of 3; walls "
+          f"{', '.join(f'{r[0]:.2f}' for r in runs)}; {per_r * 1e3:.3f} ms per speed; target "
+          f"1 s for 1e4; load average {load:.2f}); general engine {per_g * 1e3:.2f} ms per "
+          f"speed ({vgr.size} speeds, same run): {per_g / per_r:.1f} × faster, largest "
+          f"relative difference {diff:.1e}")
     if args.workers > 1:   # the same speeds searched in --workers forked processes
         walls = []
         for _ in range(3):
@@ -189,7 +201,8 @@ def part5(args, hc):
         print(f"   with workers={args.workers}: {min(walls):.2f} s wall (best of 3; "
               f"{', '.join(f'{x:.2f}' for x in walls)}), {(w1 - w0) / min(walls):.2f} × one "
               f"process; event peaks equal to "
-              f"{np.max(np.abs(ep_w - ep_r)) / np.max(ep_r):.1e}")
+              f"{np.max(np.abs(ep_w - ep_r)) / np.max(ep_r):.1e} (load average "
+              f"{os.getloadavg()[0]:.2f})")
 
 
 if __name__ == "__main__":
