@@ -72,7 +72,8 @@ from dafgen.profile_event import _one_blas_thread
 __all__ = ["RoadEvent", "road_event_applies"]
 
 _CHUNK_BYTES = 64 * 2 ** 20  # per chunk of speeds (kept Ψ and F at every sample)
-_WASTE = 0.1  # a chunk of speeds shares its slowest speed's sample counts: ≤ 10 % extra
+_WASTE = 0.3  # a chunk of speeds shares its slowest speed's sample counts: ≤ 30 % extra (fewer,
+# larger chunks: 4 instead of 5 on the benchmark road, 2.5 % faster than ≤ 10 %)
 _MIN_CHUNK = 256  # … unless it is smaller than this
 _K = 16  # moments of the march's error bound (module docstring)
 _REF = [np.polynomial.legendre.leggauss(n) for n in (20, 24)]
