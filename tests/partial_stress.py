@@ -76,27 +76,43 @@ def reference_for(name):
     return PartialReference(valid.pieces, smooth=name != "circular_arc")
 
 
-def compute(name):
-    ref = reference_for(name)
+def reference_rows(ref, pairs):
+    """[[Re γ, Im γ, s, Re Φ, Im Φ, κ_γ, κ_s], ...] of the reference ``ref`` at ``pairs``
+    (the cache layout of every stress file: this one, narrow_stress, piece_stress)."""
     rows = []
-    for z, s in shape_pairs(name):
+    for z, s in pairs:
         v, kg, ks = ref(z, s)
         rows.append([z.real, z.imag, s, v.real, v.imag, kg, ks])
     return rows
 
 
+def load_json(path):
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def store_json(path, name, rows):
+    """Put ``rows`` under ``name`` in the JSON cache at ``path`` (written whole: temp file,
+    then rename)."""
+    data = load_json(path)
+    data[name] = rows
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=0, sort_keys=True))
+    tmp.replace(path)
+
+
+def compute(name):
+    return reference_rows(reference_for(name), shape_pairs(name))
+
+
 def load():
-    return json.loads(DATA.read_text()) if DATA.exists() else {}
+    return load_json(DATA)
 
 
 def main(names):
-    data = load()
     for name in names:
-        data[name] = compute(name)
-        tmp = DATA.with_suffix(".tmp")
-        tmp.write_text(json.dumps(data, indent=0, sort_keys=True))
-        tmp.replace(DATA)
-        print(name, len(data[name]), "references", flush=True)
+        rows = compute(name)
+        store_json(DATA, name, rows)
+        print(name, len(rows), "references", flush=True)
 
 
 if __name__ == "__main__":

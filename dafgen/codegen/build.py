@@ -22,6 +22,7 @@ from dafgen.codegen import (
     fallback,
     outer,
     partial,
+    pieces_fallback,
     selfcheck,
     special,
     special_pieces,
@@ -221,12 +222,15 @@ def build(source, rel_source, log=print, gates=True):
             route = special_pieces
         elif bessel.applies(valid):     # a circular arc: the scaled Bessel I1 closed form
             route = bessel
+        elif pieces_fallback.applies(valid):   # several pieces, some non-elementary
+            route = pieces_fallback
         else:
             route = end_expansion if end_expansion.applies(valid) else fallback
         fb = route.prepare(valid, quadrature, symmetric, say, where=str(source.path))
         narrow = route.panel_width(valid) if route in (special, special_pieces) else None
         # algebraic end series for phi_partial where r has algebraic ends (sqrt at the arc's)
-        pp = _partial(valid, source, say, algebraic=route in (fallback, bessel), h_max=narrow)
+        algebraic = route in (fallback, bessel, pieces_fallback)
+        pp = _partial(valid, source, say, algebraic=algebraic, h_max=narrow)
         # closed-form phi_partial where it holds (narrow Gaussian pieces)
         pp.context["refine"] = route is special and special.wants_refine(valid)
         code = _render(source, rel_source, valid, fb.zero, [], fb.code, None, fb.method, [],

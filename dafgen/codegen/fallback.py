@@ -52,15 +52,41 @@ class Fallback:
     meta: dict
 
 
-def _exponent(expr, var):
+def _exponent(expr, var, integrable=False):
+    """α of the end behaviour c·t^α (α ≥ 0; α > −1 with ``integrable``, for r̃′)."""
     lead = expr.as_leading_term(var)
     coeff, power = lead.as_coeff_exponent(var)
-    if coeff == 0 or coeff.has(var) or not power.is_Rational or power < 0:
-        raise ValueError(f"end behaviour {lead} is not c*t**alpha with alpha >= 0")
+    low = power <= -1 if integrable else power < 0
+    if coeff == 0 or coeff.has(var) or not power.is_Rational or low:
+        rule = "alpha > -1" if integrable else "alpha >= 0"
+        raise ValueError(f"end behaviour {lead} is not c*t**alpha with {rule}")
     return sympy.Rational(power)
 
 
+def _split_ends(expr):
+    """``expr`` with every P(ξ)^e (P a polynomial, e not an integer) written as
+    ξ^{me}(1 − ξ)^{ne}Q(ξ)^e, the end factors of P divided out exactly (equal on (0, 1),
+    where ξ, 1 − ξ > 0). Without it √(1 − ξ²)/(1 − ξ)^{1/2} would be evaluated as it stands
+    near ξ = 1, where 1 − ξ of a double close to 1 has lost its digits."""
+    def split(p):
+        base, e = p.base, p.exp
+        poly = sympy.Poly(base, xi)
+        out = sympy.Integer(1)
+        for root, factor in ((0, xi), (1, 1 - xi)):
+            while poly.degree() > 0 and poly.eval(root) == 0:
+                poly = sympy.Poly(sympy.cancel(poly.as_expr() / factor), xi)
+                out *= factor**e
+        return out * poly.as_expr() ** e
+
+    def wanted(p):
+        return (p.is_Pow and p.base.has(xi) and p.base.is_polynomial(xi)
+                and p.exp.is_Rational and not p.exp.is_Integer)
+
+    return expr.replace(wanted, split)
+
+
 def _divided(expr, factor):
+    expr = _split_ends(expr)
     return sympy.simplify(sympy.powsimp(sympy.expand_power_base(expr, force=True) / factor,
                                         force=True))
 
@@ -143,12 +169,74 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     where = f"{where}: fallback route"
     if len(valid.pieces) != 1:
         raise ShapeError(f"{where}: a shape with no elementary closed form must be a single "
-                         "analytic piece on [0, 1] (no Piecewise/Abs/Min/Max)")
-    r = valid.pieces[0].expr
+                         "analytic piece on [0, 1] (no Piecewise/Abs/Min/Max), or several "
+                         "pieces each of which is a polynomial, a Gaussian or has algebraic "
+                         "ends")
+    rt = routes(valid.pieces[0].expr, quadrature, symmetric, log, where)
+    zero, jac, bands = rt.zero, rt.jac, rt.bands
+    reference, kappa = rt.reference, rt.kappa
+    a0, a1, h0, h1 = rt.a0, rt.a1, rt.h0, rt.h1
+
+    # Self-check of the whole implementation against the references.
+    rng = np.random.default_rng(12345)
+    mags = np.geomspace(0.5 * zero.radius, 3 * R_L, 16)
+    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, 3 * np.pi / 2, mags.size))
+    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, mags / 20 + 1j * mags,
+                          mags + 1e-3j * mags])
+    ref = reference(pts)
+    s_pts = np.abs(pts) - np.abs(pts.real)
+    ours = np.where(np.abs(pts) < zero.radius, pts * np.exp(pts / 2) * zero.T(pts),
+                    np.where((np.abs(pts) < R_L) & (s_pts < S_RAYS),
+                             _jacobi_eval(pts, jac[1], jac[2]), bands[0][1](pts)))
+    worst = _score(ours, ref, kappa(pts))
+    log(f"self-check against 50-digit quadrature: worst error {worst:.2g} x max(1, kappa) eps")
+    if not worst <= BAR:
+        raise ShapeError(f"{where}: the fallback implementation misses the accuracy bar "
+                         f"({worst:.3g} > {BAR} x max(1, kappa) eps); not generating it")
+
+    code = _code(jac, bands, a0, a1, h0, h1)
+    method = (f"no elementary closed form: moment series for |gamma| < {zero.radius:.3g}; "
+              f"{jac[0]}-node Gauss-Jacobi quadrature (weight xi^{a0} (1-xi)^{a1}) near the "
+              f"real axis (|gamma| - |Re gamma| < {S_RAYS:g}) for |gamma| < {R_L:g}; "
+              "end-ray Gauss-Laguerre quadrature elsewhere")
+    meta = {"kind": '"fallback"', "jacobi_nodes": str(jac[0]),
+            "jacobi_region": f'"|gamma| < {R_L:g} and |gamma| - |Re gamma| < {S_RAYS:g}"',
+            "laguerre_bands": "(" + ", ".join(f"({number(lo)}, {b.size})"
+                                             for lo, b in bands) + ",)"}
+    return Fallback(zero=zero, code=code, method=method, meta=meta)
+
+
+@dataclass
+class Routes:
+    """What :func:`routes` chose for one integrand on [0, 1]: the series about 0, the
+    Gauss–Jacobi rule (size, nodes, weights), the end-ray bands [(s_lo, _Laguerre)], the
+    end exponents and analytic factors, and the references it was chosen against."""
+
+    zero: object
+    jac: tuple
+    bands: list
+    a0: object
+    a1: object
+    h0: object
+    h1: object
+    reference: object
+    kappa: object
+    s_rays: float = S_RAYS
+
+
+def routes(r, quadrature, symmetric, log, where, integrable=False, s_rays=S_RAYS):
+    """Series radius, Gauss–Jacobi size and end-ray bands for Φ_r(γ) = γ∫₀¹e^{γ(1−ξ)}r dξ
+    of one analytic expression ``r`` on [0, 1] with algebraic ends (``quadrature`` its
+    :class:`~dafgen.codegen.moments.ShapeQuadrature`); ``integrable`` admits end exponents
+    in (−1, 0) (a derivative r̃′, :mod:`~dafgen.codegen.pieces_fallback`). ``s_rays``
+    (default S_RAYS) is where the end rays start, in s = |γ| − |Re γ|; below it (and
+    |γ| < R_L) the Gauss–Jacobi rule serves. A piece whose r̃ has a branch point just before
+    it needs a larger one: the rays from its start pass near that point.
+    ShapeError naming ``where`` if a rule does not converge."""
     s = sympy.Symbol("s", positive=True)
     try:
-        a0 = _exponent(r, xi)
-        a1 = _exponent(r.subs(xi, 1 - s), s)
+        a0 = _exponent(r, xi, integrable)
+        a1 = _exponent(r.subs(xi, 1 - s), s, integrable)
     except ValueError as exc:
         raise ShapeError(f"{where}: {exc}") from None
     h0 = _divided(r, xi**a0)
@@ -186,8 +274,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
         return a * (cos_phi + 1j * np.sqrt(1 - cos_phi**2))
 
     # Near the negative real axis (s = |γ| − |Re γ| < S_RAYS) and |γ| < R_L: Gauss–Jacobi.
-    zj = np.concatenate([curve(s_val, 2.0, R_L * 0.999, 10) for s_val in (0.0, S_RAYS / 2,
-                                                                       S_RAYS)])
+    zj = np.concatenate([curve(s_val, 2.0, R_L * 0.999, 10) for s_val in (0.0, s_rays / 2,
+                                                                       s_rays)])
     ref_j, kap_j = reference(zj), kappa(zj)
     jac = None
     for size in JACOBI_SIZES:
@@ -199,12 +287,12 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
         raise ShapeError(f"{where}: Gauss-Jacobi quadrature does not reach the accuracy bar "
                          f"near the negative real axis with {JACOBI_SIZES[-1]} nodes")
     log(f"Gauss-Jacobi quadrature, {jac[0]} nodes, for |gamma| < {R_L:g} near the negative "
-        f"real axis (|gamma| - |Re gamma| < {S_RAYS:g})")
+        f"real axis (|gamma| - |Re gamma| < {s_rays:g})")
 
     def outer_error(z, phi, dphi):
         s_val = np.abs(z) - np.abs(z.real)
         mass = np.abs(z) * (np.abs(np.exp(np.multiply.outer(z, jac[1]))) @ np.abs(jac[2]))
-        est = np.where(s_val < S_RAYS, 2 * mass / np.abs(phi) + 2, 2.0)
+        est = np.where(s_val < s_rays, 2 * mass / np.abs(phi) + 2, 2.0)
         return est / np.maximum(1, np.abs(z * dphi / phi))
 
     zero, score, _ = choose_radius(quadrature, 0, R_S_CANDIDATES, outer_error, symmetric)
@@ -213,11 +301,11 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
 
     # End-ray Gauss–Laguerre bands in s = |γ| − |Re γ| (its convergence is set by s).
     bands = []
-    lo = S_RAYS
+    lo = s_rays
     while True:
         z = curve(lo, zero.radius, 1e4)
-        if not bands:   # the first band also takes |γ| >= R_L with s < S_RAYS
-            z = np.concatenate([z, *(curve(sv, R_L, 1e4, 8) for sv in (0.0, S_RAYS / 2))])
+        if not bands:   # the first band also takes |γ| >= R_L with s < s_rays
+            z = np.concatenate([z, *(curve(sv, R_L, 1e4, 8) for sv in (0.0, s_rays / 2))])
         z = np.concatenate([z, np.conj(z)])
         ref, kap = reference(z), kappa(z)
         chosen = None
@@ -236,34 +324,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
         lo *= BAND_GROWTH
     log("end-ray Gauss-Laguerre: " + ", ".join(
         f"{b.size} nodes for |gamma| - |Re gamma| >= {lo:g}" for lo, b in bands))
-
-    # Self-check of the whole implementation against the references.
-    rng = np.random.default_rng(12345)
-    mags = np.geomspace(0.5 * zero.radius, 3 * R_L, 16)
-    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, 3 * np.pi / 2, mags.size))
-    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, mags / 20 + 1j * mags,
-                          mags + 1e-3j * mags])
-    ref = reference(pts)
-    s_pts = np.abs(pts) - np.abs(pts.real)
-    ours = np.where(np.abs(pts) < zero.radius, pts * np.exp(pts / 2) * zero.T(pts),
-                    np.where((np.abs(pts) < R_L) & (s_pts < S_RAYS),
-                             _jacobi_eval(pts, jac[1], jac[2]), bands[0][1](pts)))
-    worst = _score(ours, ref, kappa(pts))
-    log(f"self-check against 50-digit quadrature: worst error {worst:.2g} x max(1, kappa) eps")
-    if not worst <= BAR:
-        raise ShapeError(f"{where}: the fallback implementation misses the accuracy bar "
-                         f"({worst:.3g} > {BAR} x max(1, kappa) eps); not generating it")
-
-    code = _code(jac, bands, a0, a1, h0, h1)
-    method = (f"no elementary closed form: moment series for |gamma| < {zero.radius:.3g}; "
-              f"{jac[0]}-node Gauss-Jacobi quadrature (weight xi^{a0} (1-xi)^{a1}) near the "
-              f"real axis (|gamma| - |Re gamma| < {S_RAYS:g}) for |gamma| < {R_L:g}; "
-              "end-ray Gauss-Laguerre quadrature elsewhere")
-    meta = {"kind": '"fallback"', "jacobi_nodes": str(jac[0]),
-            "jacobi_region": f'"|gamma| < {R_L:g} and |gamma| - |Re gamma| < {S_RAYS:g}"',
-            "laguerre_bands": "(" + ", ".join(f"({number(lo)}, {b.size})"
-                                             for lo, b in bands) + ",)"}
-    return Fallback(zero=zero, code=code, method=method, meta=meta)
+    return Routes(zero=zero, jac=jac, bands=bands, a0=a0, a1=a1, h0=h0, h1=h1,
+                  reference=reference, kappa=kappa, s_rays=s_rays)
 
 
 # The end of every fallback ``_outer`` (both routes), and the large-Re alias.
@@ -283,15 +345,17 @@ def _array(name, values):
     return lines
 
 
-def _code(jac, bands, a0, a1, h0, h1):
+def rules_code(jac, bands, a0, a1, h0, h1, prefix=""):
+    """The node arrays and ``_end_rays`` of one integrand, every name prefixed by
+    ``prefix`` (``_{prefix}JACOBI_X``, ``_{prefix}end_rays``, ...)."""
     out = ["", ""]
-    out += _array("_JACOBI_X", jac[1]) + _array("_JACOBI_W", jac[2])
+    out += _array(f"_{prefix}JACOBI_X", jac[1]) + _array(f"_{prefix}JACOBI_W", jac[2])
     for k, (_, lag) in enumerate(bands):
-        out += _array(f"_LAG{k}_T0", lag.t0) + _array(f"_LAG{k}_W0", lag.w0)
-        out += _array(f"_LAG{k}_T1", lag.t1) + _array(f"_LAG{k}_W1", lag.w1)
+        out += _array(f"_{prefix}LAG{k}_T0", lag.t0) + _array(f"_{prefix}LAG{k}_W0", lag.w0)
+        out += _array(f"_{prefix}LAG{k}_T1", lag.t1) + _array(f"_{prefix}LAG{k}_W1", lag.w1)
     out += [
         "", "",
-        "def _end_rays(g, t0, w0, t1, w1):",
+        f"def _{prefix}end_rays(g, t0, w0, t1, w1):",
         "    # Phi = e^g g^-a0 sum w0 h0(t0/g) - (-1/g)^a1 sum w1 h1(1 + t1/g); in logs so",
         "    # that Re(g) > 700 overflows to +-inf instead of NaN.",
         "    # 1/g by numpy's scaled complex division: |g|**2 would overflow for |g| > 1.3e154.",
@@ -316,6 +380,13 @@ def _code(jac, bands, a0, a1, h0, h1):
         "        return np.where(big, first, first - np.exp("
         f"{number(float(a1))} * np.log(-u)) * i1)",
         f"    return first - np.exp({number(float(a1))} * np.log(-u)) * i1",
+    ]
+    return out
+
+
+def _code(jac, bands, a0, a1, h0, h1):
+    out = rules_code(jac, bands, a0, a1, h0, h1)
+    out += [
         "", "",
         "def _outer(g):",
         "    out = np.empty_like(g)",

@@ -60,7 +60,7 @@ KILL_POINTS = ("after-first-file", "before-swap", "between-renames", "after-swap
 GENERATOR_MODULES = ("symbols", "safe_expr", "shape_file", "pieces", "validate", "derive",
                      "moments", "series", "outer", "fallback", "end_expansion", "printer",
                      "render", "build", "selfcheck", "generate", "limits", "partial",
-                     "special", "special_pieces", "bessel")
+                     "special", "special_pieces", "bessel", "pieces_fallback")
 
 
 def generator_version():

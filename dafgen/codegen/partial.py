@@ -287,6 +287,22 @@ def _breakpoints(values):
     return note + "\nBREAKPOINTS = (\n" + "\n".join(lines) + "\n)"
 
 
+def graded_tail(data):
+    """Index (as text) of the first panel of the geometric run toward an algebraic end at 1
+    (panel widths falling to the end), or None (an analytic end at 1). Over that run the
+    prefix recurrence is compensated (template ``_prefix``, ``_carry``, the small-call
+    path): e^{γw} = 1 + expm1(γw) and the small increments are summed apart from the value
+    they correct. The plain product gathered one rounding per panel: 8.4 ε over the ~60
+    panels toward the √ end of an arc edge on [0.8, 1] (the generator's gate refused it)."""
+    panels = data.panels
+    if data.tail.analytic or len(panels) < 2:
+        return None
+    q = len(panels) - 1
+    while q > 0 and panels[q - 1].w > panels[q].w:
+        q -= 1
+    return str(q) if q < len(panels) - 1 else None
+
+
 def context(data):
     """Template variables for the phi_partial section of the generated module."""
     kmax = max(len(p.coeffs) for p in data.panels)
@@ -315,6 +331,7 @@ def context(data):
                          "analytic": False, "coeffs": _array(es.coeffs),
                          "inv_gamma": _array(ig), "terms": str(k), "taylor": str(jn)})
     return {
+        "qt": graded_tail(data),
         "breakpoints_code": _breakpoints(data.breakpoints),
         "panel_a": _array([p.a for p in data.panels]),
         "panel_w": _array([p.w for p in data.panels]),

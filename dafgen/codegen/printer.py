@@ -62,12 +62,27 @@ def floated(expr):
     return expr.xreplace(swap) if swap else expr
 
 
+def factored_radicands(expr, var):
+    """``expr`` with the base of every P(var)^e (P a polynomial of degree ≥ 2, e not an
+    integer) factored over the rationals. An expanded radicand cancels next to its roots
+    (√(−4ξ² + 6ξ − 2) at ξ = 1 − 1e-9 loses 7 digits), the factored one does not
+    (√(−2(ξ − 1)(2ξ − 1)): ξ − 1 is exact there)."""
+    def wanted(p):
+        return (p.is_Pow and p.base.has(var) and p.base.is_polynomial(var)
+                and sympy.degree(p.base, var) >= 2 and p.exp.is_Rational
+                and not p.exp.is_Integer)
+
+    return expr.replace(wanted, lambda p: sympy.factor(p.base) ** p.exp)
+
+
 def print_expr(expr, variable="x"):
     """Print ``expr`` (in ``xi``) as numpy code in ``variable``; long rational constants
-    are printed as round-trip floats (:func:`floated`)."""
+    are printed as round-trip floats (:func:`floated`), radicands factored
+    (:func:`factored_radicands`)."""
     from dafgen.codegen.symbols import xi
 
-    expr = floated(sympy.sympify(expr)).subs(xi, sympy.Symbol(variable, real=True))
+    v = sympy.Symbol(variable, real=True)
+    expr = factored_radicands(floated(sympy.sympify(expr)).subs(xi, v), v)
     return DafPrinter().doprint(expr)
 
 

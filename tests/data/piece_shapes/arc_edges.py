@@ -1,0 +1,9 @@
+"""Flat-bottomed pothole with circular-arc edges: quarter ellipses over a fifth of the width each."""
+
+from sympy import Piecewise, Rational, sqrt
+
+from dafgen import xi
+
+e = Rational(1, 5)
+r = Piecewise((sqrt(xi * (2 * e - xi)) / e, xi < e), (1, xi < 1 - e),
+              (sqrt((1 - xi) * (2 * e - (1 - xi))) / e, True))
