@@ -14,8 +14,10 @@ import importlib.util
 import subprocess
 import sys
 
+import mpmath
 import numpy as np
 import pytest
+import sympy
 from partial_stress import load_json
 from piece_stress import DATA, GEN_DIR, SHAPE_DIR, pairs_for, valid_shape
 
@@ -23,6 +25,7 @@ from dafgen.codegen import pieces_fallback
 from dafgen.codegen.build import build
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.shape_file import ShapeSource, read_shape
+from dafgen.codegen.symbols import xi
 
 EPS = 2.220446049250313e-16
 BAR = 8.0
@@ -100,6 +103,25 @@ def test_shape_and_slope_follow_the_arcs():
     x = 1 - np.array([1e-12, 1e-9, 1e-6])
     t = 1 - x                      # exact (Sterbenz): the distance of the double x from 1
     assert np.max(np.abs(mod.shape(x) / (5 * np.sqrt(t * (0.4 - t))) - 1)) <= 1e-15
+
+
+def test_large_real_part_is_finite_where_representable_and_never_nan():
+    """Re γ > 700 (logarithms per term): against 40-digit quadrature where Φ is
+    representable; ±inf per component, never NaN, beyond; real for real γ."""
+    mod = _module()
+    pieces = valid_shape("arc_edges").pieces
+    with mpmath.workdps(40):
+        for g in (650 + 3j, 705 + 0j, 705 + 50j):
+            gm = mpmath.mpc(g)
+            ref = gm * mpmath.fsum(
+                mpmath.quad(lambda t, f=f, gm=gm: mpmath.exp(gm * (1 - t)) * f(t),
+                            [float(p.lo), float(p.hi)])
+                for f, p in ((sympy.lambdify(xi, p.expr, "mpmath"), p) for p in pieces))
+            got = mod.phi(np.array([g]))[0]
+            assert abs(got - complex(ref)) <= 1e-13 * abs(complex(ref)), (g, got, ref)
+    big = mod.phi(np.array([720 + 3j, 800 + 1000j, 1e5 + 1j, 1e5 + 0j, 900 - 2j]))
+    assert not np.any(np.isnan(big.real) | np.isnan(big.imag)), big
+    assert np.all(np.isinf(big.real)) and big[3].imag == 0
 
 
 def test_route_applies_only_to_several_pieces_without_gaussians():

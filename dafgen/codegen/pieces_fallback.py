@@ -194,6 +194,14 @@ def runtime_code(parts, end_level):
     out += [f"    out += {term(p, True)}" for p in live[1:]]
     out += ["    bad = np.isnan(out)",
             "    out[bad] = first[bad]",
+            "    # a term that overflowed inside (inf/z, inf*0) gives NaN: +-inf per component",
+            "    # in the direction _SIGN0*exp(i Im g) of the leading term e^g (odd-input rule)",
+            "    bad = np.flatnonzero(np.isnan(out.real) | np.isnan(out.imag))",
+            "    if bad.size:",
+            "        ph = _SIGN0 * np.exp(1j * g.imag[bad])",
+            "        out.real[bad] = np.where(ph.real == 0, 0.0, np.copysign(np.inf, ph.real))",
+            "        out.imag[bad] = np.where(ph.imag == 0, 0.0, np.copysign(np.inf, ph.imag))",
+            "    out.imag[g.imag == 0] = 0.0",
             "    return out"]
     return "\n".join(out)
 

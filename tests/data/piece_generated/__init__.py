@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "23d70aab074cf4af58a1e2240e1fcaef",
+    "arc_edges.py": "5cf20c6ff2b5b3964ffa52f7e5801203",
 }
 
 __all__ = list(SHAPES)

@@ -2179,6 +2179,14 @@ def _outer_large(g):
     out += np.exp(np.log(_P2_j(g * 0.2)))
     bad = np.isnan(out)
     out[bad] = first[bad]
+    # a term that overflowed inside (inf/z, inf*0) gives NaN: +-inf per component
+    # in the direction _SIGN0*exp(i Im g) of the leading term e^g (odd-input rule)
+    bad = np.flatnonzero(np.isnan(out.real) | np.isnan(out.imag))
+    if bad.size:
+        ph = _SIGN0 * np.exp(1j * g.imag[bad])
+        out.real[bad] = np.where(ph.real == 0, 0.0, np.copysign(np.inf, ph.real))
+        out.imag[bad] = np.where(ph.imag == 0, 0.0, np.copysign(np.inf, ph.imag))
+    out.imag[g.imag == 0] = 0.0
     return out
 
 
