@@ -7,7 +7,8 @@ Run from the repository root:  python benchmarks/bench_daf.py [--points 1000000]
 * throughput over 1e6 points with |γ| log-uniform in [1e-3, 1e3] and angles over the
   closed left half-plane, as ratios measured in this same run: against one ``np.exp`` on
   the same array (goal ≤ 4×) and against naive lambdify (goal ≤ 2×);
-* derivation time per shape, with the cache off;
+* derivation time per shape, with the cache off (``--throughput``: only the throughput of
+  every library shape's ``phi``, no derivation);
 * the partial DAF ``phi_partial(gamma, s)`` (``--partial`` runs only this section): time on
   1e6 (γ, s) pairs, every γ distinct (|γ| as above, s uniform on [0, 1]), and on the
   broadcast layout the runtime uses (γ of shape (1000, 1, 4) against s of shape
@@ -193,6 +194,9 @@ def main():
     ap.add_argument("--stress", type=int, default=4000)
     ap.add_argument("--quick", action="store_true", help="fewer accuracy points")
     ap.add_argument("--partial", action="store_true", help="only the phi_partial section")
+    ap.add_argument("--throughput", action="store_true",
+                    help="only phi's throughput: every library shape, x np.exp, best of 5 "
+                         "(no derivation, no accuracy section)")
     ap.add_argument("--against", metavar="REV", help="phi_partial before/after: also time the "
                     "generated modules of git revision REV on the same calls")
     args = ap.parse_args()
@@ -206,6 +210,14 @@ def main():
     t_exp = best_time(np.exp, g)
     print(f"baseline: one np.exp over {args.points:.0e} points: {t_exp * 1e9 / args.points:.1f} "
           "ns/point\n")
+    if args.throughput:
+        print(f"{'shape':13s} {'ns/pt':>7s} {'x np.exp':>8s}")
+        for path in discover(ROOT / "shapes"):
+            mod = daf(path.stem)
+            t = best_time(mod.phi, g)
+            t_exp = min(t_exp, best_time(np.exp, g))     # the baseline, re-measured beside it
+            print(f"{path.stem:13s} {t * 1e9 / args.points:7.1f} {t / t_exp:8.2f}")
+        return
     if args.partial:
         partial_section(g, t_exp)
         if args.against:

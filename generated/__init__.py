@@ -28,7 +28,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "72edef8a597d47e5714025a1e33612fa",
+    "circular_arc.py": "a4600621f57e41f9ff71c4e9bf5583c2",
     "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
     "gaussian.py": "797e82c0c8d024e2de14b0e974a5d52f",
     "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",

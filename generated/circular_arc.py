@@ -142,6 +142,7 @@ _PP_W = np.array([
     2.9689311243018004e-09, 1.9792874162012005e-09, 1.3195249441341336e-09, 8.796832960894224e-10,
     5.864555307262815e-10, 1.7291106145256311e-10,
 ])
+_PP_QT = 70   # first panel of the run toward the algebraic end at 1 (compensated)
 _PP_C = (
     np.array([
         6.324555317174481e-05, 1.054092551808321e-05, -1.7568209249509977e-06,
@@ -4844,7 +4845,7 @@ def shape(xi):
     m = (x >= 0.0) & (x <= 1.0)
     if m.any():
         x_m = x[m]
-        out[m] = 2*np.sqrt(x_m*(1 - x_m))
+        out[m] = 2*np.sqrt(-x_m*(x_m - 1))
     return out[()] if out.ndim == 0 else out
 
 
@@ -4861,7 +4862,7 @@ def slope(xi):
         m = (x >= 0.0) & (x <= 1.0)
         if m.any():
             x_m = x[m]
-            out[m] = 2*np.sqrt(x_m*(1 - x_m))*(1/2 - x_m)/(x_m*(1 - x_m))
+            out[m] = 2*np.sqrt(-x_m*(x_m - 1))*(1/2 - x_m)/(x_m*(1 - x_m))
     return out[()] if out.ndim == 0 else out
 
 
@@ -5046,8 +5047,23 @@ def _prefix(g, upto):
         p = np.repeat(np.arange(upto), g.size)
         gg = np.tile(g, upto)
         full = _panel_sum(p, gg, _PP_W[p]).reshape(upto, g.size)
-        for q in range(upto):
+        for q in range(min(upto, _PP_QT)):
             pre[q + 1] = np.exp(g * _PP_W[q]) * pre[q] + full[q]
+        if upto > _PP_QT:
+            # toward the algebraic end: exp(z) = 1 + 2 exp(z/2) sinh(z/2), the increments
+            # summed apart from the value they correct (one rounding per panel otherwise)
+            base = pre[_PP_QT].copy()
+            acc = np.zeros_like(base)
+            for q in range(_PP_QT, upto):
+                h = g * (0.5 * _PP_W[q])
+                acc += 2.0 * np.exp(h) * np.sinh(h) * (base + acc) + full[q]
+                pre[q + 1] = base + acc
+                # re-based where the value has drifted (|acc| > |base|/2): base + acc
+                # never cancels by more than a factor 3 (a decaying exponential)
+                far = np.abs(acc) > 0.5 * np.abs(base)
+                if far.any():
+                    base[far] = pre[q + 1][far]
+                    acc[far] = 0.0
     return pre
 
 
@@ -5061,11 +5077,25 @@ def _carry(g, idx):
     top = int(si[0]) if si.size else 0
     counts = np.searchsorted(-si, -np.arange(top), side="left")   # pairs with idx > q
     carry = _start(gs)
-    for q in range(top):
+    for q in range(min(top, _PP_QT)):
         c = int(counts[q])
         z = gs[:c] * _PP_W[q]
         full = z * _phi_sum(_PP_C[q], z, np.full(c, _PP_W[q] * _PP_IW[q]))
         carry[:c] = np.exp(z) * carry[:c] + full
+    if top > _PP_QT:
+        # toward the algebraic end: compensated, as in _prefix
+        base = carry[:int(counts[_PP_QT])].copy()
+        acc = np.zeros_like(base)
+        for q in range(_PP_QT, top):
+            c = int(counts[q])
+            z = gs[:c] * _PP_W[q]
+            full = z * _phi_sum(_PP_C[q], z, np.full(c, _PP_W[q] * _PP_IW[q]))
+            acc[:c] += 2.0 * np.exp(0.5 * z) * np.sinh(0.5 * z) * (base[:c] + acc[:c]) + full
+            carry[:c] = base[:c] + acc[:c]
+            far = np.flatnonzero(np.abs(acc[:c]) > 0.5 * np.abs(base[:c]))   # re-based
+            if far.size:
+                base[far] = carry[far]
+                acc[far] = 0.0
     out = np.empty(g.shape, dtype=np.complex128)
     out[order] = carry
     return out
@@ -5227,9 +5257,22 @@ def _partial_1(g, x, prefix):
     pre = prefix.get(g)
     if pre is None:
         pre = prefix[g] = [_head_1(g, _PP_AL[0])]
-    for q in range(len(pre) - 1, p):
+    for q in range(len(pre) - 1, min(p, _PP_QT)):
         z = g * _PP_WL[q]
         pre.append(cmath.exp(z) * pre[q] + z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q]))
+    if p > _PP_QT:
+        # toward the algebraic end: compensated, as in _prefix (a local copy, not cached)
+        base = pre[_PP_QT]
+        acc = 0j
+        for q in range(_PP_QT, p):
+            z = g * _PP_WL[q]
+            full = z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q])
+            acc += 2.0 * cmath.exp(0.5 * z) * cmath.sinh(0.5 * z) * (base + acc) + full
+            if abs(acc) > 0.5 * abs(base):      # re-based, as in _prefix
+                base += acc
+                acc = 0j
+        pre = pre[:_PP_QT + 1] + [0j] * (p - _PP_QT)
+        pre[p] = base + acc
     t = x - _PP_AL[p]
     z = g * t
     return cmath.exp(z) * pre[p] + z * _phi_sum_1(_PP_CL[p], z, t * _PP_IWL[p])
