@@ -8,6 +8,8 @@ Run from the repository root:  python benchmarks/bench_special.py [--points 1000
 * throughput on the DAF benchmark's distribution (bench_daf.py: |γ| log-uniform in
   [1e-3, 1e3], angles over the closed left half-plane), as ratios to one ``np.exp`` on
   the same array measured in this same run (goal ≤ 4×), best of 5, alternated;
+* the same ratios per |γ| decade (200 000 points each, |γ| log-uniform in the decade,
+  angles over the closed left half-plane): where the cost is;
 * the same ratios for the narrow and several-piece shapes of tests/data/narrow_generated
   (issue 13: σ = b/10, b/20 dips, flat-bottomed pothole with Gaussian edges);
 * accuracy: worst err / (8·max(1, κ)·ε) (units of the bar; ≤ 1 passes) on the stress set
@@ -84,18 +86,47 @@ def main():
     print("  speed-up after/before per round: " + "  ".join(
         f"{b / a:4.2f}" for b, a in zip(ratios["before"], ratios["after"])))
 
+    print("\nper |gamma| decade, x one np.exp on the same 200 000 points (3 alternated rounds, "
+          "best of 5 each; min):")
+    for lo in range(-3, 3):
+        gd = 10 ** rng.uniform(lo, lo + 1, 200_000) * np.exp(
+            1j * rng.uniform(np.pi / 2, 3 * np.pi / 2, 200_000))
+        dec = {"before": [], "after": []}
+        for _ in range(3):
+            t_exp = best_time(np.exp, gd)
+            dec["before"].append(best_time(before.phi, gd) / t_exp)
+            dec["after"].append(best_time(after.phi, gd) / t_exp)
+        b, a = min(dec["before"]), min(dec["after"])
+        print(f"  1e{lo:+d} .. 1e{lo + 1:+d}: before {b:5.2f}  after {a:5.2f}  "
+              f"speed-up {b / a:4.2f}")
+
     narrow = sorted((ROOT / "tests" / "data" / "narrow_generated").glob("[a-z]*.py"))
     if narrow:
-        mods = [(p.stem, _load(p, f"narrow_{p.stem}")) for p in narrow]
+        mods = []
+        for path in narrow:
+            rel = path.relative_to(ROOT).as_posix()
+            old = subprocess.run(["git", "-C", str(ROOT), "show", f"{args.before}:{rel}"],
+                                 capture_output=True, text=True)
+            prev = None
+            if old.returncode == 0:
+                with tempfile.TemporaryDirectory() as tmp:
+                    q = Path(tmp) / f"{path.stem}_before.py"
+                    q.write_text(old.stdout)
+                    prev = _load(q, f"narrow_{path.stem}_before")
+            mods.append((path.stem, prev, _load(path, f"narrow_{path.stem}")))
         print("\nnarrow and several-piece shapes (tests/data/narrow_generated), x one np.exp "
-              "(3 rounds, best of 5 each):")
-        rows = {name: [] for name, _ in mods}
+              f"(3 rounds, best of 5 each; before = {args.before}):")
+        rows = {(name, k): [] for name, _, _ in mods for k in ("before", "after")}
         for _ in range(3):
             t_exp = best_time(np.exp, g)
-            for name, mod in mods:
-                rows[name].append(best_time(mod.phi, g) / t_exp)
-        for name, v in rows.items():
-            print(f"  {name:18s} " + "  ".join(f"{r:5.2f}" for r in v) + f"   (min {min(v):.2f})")
+            for name, prev, mod in mods:
+                if prev is not None:
+                    rows[name, "before"].append(best_time(prev.phi, g) / t_exp)
+                rows[name, "after"].append(best_time(mod.phi, g) / t_exp)
+        for (name, k), v in rows.items():
+            if v:
+                print(f"  {name:18s} {k:6s} " + "  ".join(f"{r:5.2f}" for r in v)
+                      + f"   (min {min(v):.2f})")
     print()
 
     ref = GaussianReference("0.2")

@@ -30,7 +30,7 @@ SHAPES = (
 MANIFEST = {
     "circular_arc.py": "10a9421e7886feeaa5bf29a4ce138d94",
     "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
-    "gaussian.py": "797e82c0c8d024e2de14b0e974a5d52f",
+    "gaussian.py": "e62d088b237a277814429519568a7877",
     "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",
     "poly2.py": "c1fa995f0bb6ab4c5a0d35ff51de03bb",
     "poly4.py": "11a4f286d640c8fd3a55d79797d59bb8",

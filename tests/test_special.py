@@ -72,14 +72,22 @@ def _evaluator():
 
 
 def test_scaled_erfc_evaluator_against_mpmath():
-    """e(t) = √π erfcx(t), f(t) = 1 − t e(t) on Re t ≥ 0: Taylor cells, both sides of every
-    cell seam and of the continued-fraction boundary, the imaginary axis, |t| to 1e200."""
+    """e(t) = √π erfcx(t), f(t) = 1 − t e(t) on Re t ≥ 0: Taylor cells (side 1/2 on
+    [0, 7] × [0, 7], mirrored for Im t < 0), both sides of every cell seam and of the seam
+    with the asymptotic series (Re t = 7, |Im t| = 7, |t| = 7), the cell corners (where the
+    Taylor remainder is largest), the imaginary axis, |t| to 1e200."""
     rng = np.random.default_rng(31)
-    t = [rng.uniform(0, 6, 200) + 1j * rng.uniform(-7, 7, 200)]
-    for k in range(7):                       # seams between cells, both sides
+    w, n, reach = special.CELL, special.NCELL, special.REACH
+    assert (w, n, reach) == (0.5, 14, 7.0)       # the layout this docstring describes
+    t = [rng.uniform(0, reach, 300) + 1j * rng.uniform(-reach, reach, 300)]
+    for k in range(n + 1):                   # seams between cells, both sides
         for d in (-1e-12, 1e-12):
-            t.append(rng.uniform(0, 6, 6) + 1j * (k + d))
-            t.append((k + d if k < 6 else 6 + d) + 1j * rng.uniform(-7, 7, 6))
+            t.append(rng.uniform(0, reach, 4) + 1j * (k * w + d))
+            t.append(rng.uniform(0, reach, 4) - 1j * (k * w + d))
+            t.append(max(k * w + d, 0.0) + 1j * rng.uniform(-reach, reach, 6))
+    corner = np.array([complex(i * w, j * w) for i in range(n + 1) for j in range(-n, n + 1)])
+    t += [corner + d for d in (1e-12 + 1e-12j, 1e-12 - 1e-12j, -1e-12 + 1e-12j, -1e-12 - 1e-12j)]
+    t.append(reach * (1 + 1e-12) * np.exp(1j * rng.uniform(-np.pi / 2, np.pi / 2, 30)))
     t.append(1j * rng.uniform(-40, 40, 40))                  # imaginary axis (Re t = 0)
     r = np.geomspace(6, 1e200, 80)
     t.append(r * np.exp(1j * rng.uniform(-np.pi / 2, np.pi / 2, r.size)))

@@ -24,15 +24,19 @@ straddle strip (refused when that could overflow), and Re γ > 700 goes through 
 
 scipy.special.wofz is NOT used: it is off by up to ~170 ulps for 3 ≲ |z| ≲ 7 (measured
 against mpmath), far above the bar. e and f are evaluated by the generated module itself:
-for 0 ≤ Re t < 6, |Im t| < 7 by degree-30 Taylor polynomials about the centres
-(i + ½) + (j + ½)i of a unit grid on [0, 6] × [0, 7], coefficients from mpmath at 40 digits
-through the exact recurrence (k+1)e_{k+1} = 2t_c e_k + 2e_{k−1} (conjugate symmetry for
-Im t < 0); elsewhere, for |t| < 7, by the Laplace continued fraction √π erfcx t = 1/(t + ½/D),
-D = t + 1/(t + (3/2)/(t + 2/(t + …))), f = q/(t + q), q = ½/D; for |t| ≥ 7 by the
-asymptotic series e = (1 − f)/t, f = Σ_{k≥1} (−1)^{k+1} (2k−1)!! (2t²)^{−k}, with fewer
-terms for larger |t| (cheaper than the fraction: no division per term). Both are
-checked against mpmath here before anything is written; the assembled Φ is self-checked
-against 30-digit quadrature of Eq. (13).
+for 0 ≤ Re t < 7, |Im t| < 7 by degree-20 Taylor polynomials about the centres
+((i + ½) + (j + ½)i)/2 of a grid of cells of side ½ on [0, 7] × [0, 7] (conjugate symmetry
+for Im t < 0), coefficients from mpmath at 40 digits through the exact recurrence
+(k+1)e_{k+1} = 2t_c e_k + 2e_{k−1}; the truncation error falls like (2ρ²)^{k/2}/√k! with
+the cell radius ρ, so cells of side ½ (ρ = √2/4) need degree 20 where unit cells needed 30
+(worst 2.3 ε, measured below with the cell corners; degree 18 misses the 4 ε check), and one
+coefficient row is gathered per Horner step (a (degree, n) gather does not stay in cache;
+1.5x faster for the same degree). For
+|t| ≥ 7 (the rest of Re t ≥ 0) by the asymptotic series e = (1 − f)/t,
+f = Σ_{k≥1} (−1)^{k+1} (2k−1)!! (2t²)^{−k}, with fewer terms for larger |t| (no division per
+term; the Laplace continued fraction that covered 6 ≤ Re t, |t| < 7 before 2026-12-15
+cost 24 divisions per value). Both are checked against mpmath here before anything is
+written; the assembled Φ is self-checked against 30-digit quadrature of Eq. (13).
 """
 
 import functools
@@ -49,10 +53,12 @@ from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.series import SCORE_SLACK, choose_radius
 from dafgen.codegen.symbols import xi
 
-GRID = 6                 # Taylor cells [i, i+1] x [j, j+1], 0 <= i < GRID, 0 <= j < GRID_IM
-GRID_IM = 7              # (one more row: the continued fraction is slow on the imaginary axis)
-DEGREE = 30              # Taylor degree per cell (radius sqrt(2)/2): <= 1 ulp, checked below
-CF_BANDS = ((7.0, 24),)  # (|t| below, continued-fraction terms), outside the Taylor cells
+CELL = 0.5               # Taylor cells [i, i+1] x [j, j+1] * CELL, 0 <= i, j < NCELL
+NCELL = 14               # so the cells cover [0, 7] x [0, 7] (conjugate symmetry for Im t < 0)
+REACH = CELL * NCELL     # beyond (|t| >= REACH there): the asymptotic series
+E_CELLS = 1.0            # cells inside [0, E_CELLS]^2 hold e itself, the others f
+                         # (E_CELLS / CELL an integer)
+DEGREE = 20              # Taylor degree per cell (radius sqrt(2)/4): <= 1 ulp, checked below
 # beyond: the asymptotic series sqrt(pi) erfcx t = (1/t) sum_k (-1)^k (2k-1)!! w^k, w = 1/(2t^2)
 # (|t| below, terms; measured <= 2.4 eps against mpmath on Re t >= 0, the imaginary axis
 # included: the Stokes correction e^{-|t|^2} is below 1e-21 there)
@@ -142,26 +148,36 @@ def applies(valid):
     return gaussian_parts(valid) is not None
 
 
+def _centre(i, j):
+    return complex((i + 0.5) * CELL, (j + 0.5) * CELL)
+
+
 @functools.lru_cache(maxsize=1)
 def erfcx_table():
-    """(E, F): complex arrays of shape (DEGREE+1, GRID*GRID), Taylor coefficients of
-    e(t) = √π erfcx(t) and f(t) = 1 − t e(t) about the centre of cell i*GRID + j."""
-    E = np.zeros((DEGREE + 1, GRID * GRID_IM), complex)
-    F = np.zeros((DEGREE + 1, GRID * GRID_IM), complex)
+    """(E, F): complex arrays of shape (DEGREE+1, NCELL*NCELL), Taylor coefficients of
+    e(t) = √π erfcx(t) and f(t) = 1 − t e(t) about the centre of cell i*NCELL + j."""
+    E = np.zeros((DEGREE + 1, NCELL * NCELL), complex)
+    F = np.zeros((DEGREE + 1, NCELL * NCELL), complex)
     with mpmath.workdps(TABLE_DPS):
         sp = mpmath.sqrt(mpmath.pi)
-        for i in range(GRID):
-            for j in range(GRID_IM):
-                tc = mpmath.mpc(i + 0.5, j + 0.5)
+        for i in range(NCELL):
+            for j in range(NCELL):
+                tc = mpmath.mpc(*(mpmath.mpf(v) for v in ((i + 0.5) * CELL, (j + 0.5) * CELL)))
                 e = [mpmath.erfc(tc) * mpmath.exp(tc * tc)]
                 e.append(2 * tc * e[0] - 2 / sp)
                 for k in range(1, DEGREE):
                     e.append((2 * tc * e[k] + 2 * e[k - 1]) / (k + 1))
                 f = [1 - sp * tc * e[0]] + [-sp * (tc * e[k] + e[k - 1])
                                             for k in range(1, DEGREE + 1)]
-                E[:, i * GRID_IM + j] = [complex(sp * v) for v in e]
-                F[:, i * GRID_IM + j] = [complex(v) for v in f]
+                E[:, i * NCELL + j] = [complex(sp * v) for v in e]
+                F[:, i * NCELL + j] = [complex(v) for v in f]
     return E, F
+
+
+def _e_cell(i, j):
+    """True for the cells that hold e (inside [0, E_CELLS]^2, |t| < 1.5: f = 1 − t e cancels
+    little there), False for those that hold f (|t| ≥ 1: e = (1 − f)/t cancels little)."""
+    return (i + 1) * CELL <= E_CELLS and (j + 1) * CELL <= E_CELLS
 
 
 def _tuple(values):
@@ -172,8 +188,8 @@ def _tuple(values):
 
 
 def _row(values):
-    """``[...],`` of complex literals, 8-space indented, lines within 100."""
-    text = ", ".join(number(complex(v)) for v in values) + ","
+    """``[...],`` of float literals, 8-space indented, lines within 100."""
+    text = ", ".join(number(float(v)) for v in values) + ","
     body = textwrap.wrap(text, width=92, break_long_words=False, break_on_hyphens=False)
     return ["    ["] + ["        " + line for line in body] + ["    ],"]
 
@@ -183,56 +199,74 @@ def erfcx_code():
     and the several-piece routes (:mod:`~dafgen.codegen.special_pieces`)."""
     E, F = erfcx_table()
     P = F.copy()
-    P[:, 0] = E[:, 0]           # cell (0, 0): e itself (f = 1 - t e loses nothing there)
-    out = ["", "", "# Taylor coefficients per unit cell of [0, "
-           f"{GRID}] x [0, {GRID_IM}] (index i*{GRID_IM} + j, centre",
-           "# (i+1/2) + (j+1/2)i), _ERFCX_P[k][cell] (dafgen/codegen/special.py, mpmath at "
-           f"{TABLE_DPS}",
-           "# digits): of e(t) = sqrt(pi)*erfcx(t) in cell 0 (|t| < 1.5, where f = 1 - t*e",
-           "# cancels little), of f(t) = 1 - t*e(t) in every other cell (|t| >= 1, where",
-           "# e = (1 - f)/t cancels little).",
+    for i in range(NCELL):
+        for j in range(NCELL):
+            if _e_cell(i, j):
+                P[:, i * NCELL + j] = E[:, i * NCELL + j]
+    inv = number(1.0 / CELL)
+    ne = round(E_CELLS / CELL)
+    reach = number(float(REACH))
+    out = ["", "", f"# Taylor coefficients (degree {DEGREE}) per cell of side {number(CELL)} of "
+           f"[0, {reach}] x [0, {reach}] (index",
+           f"# i*{NCELL} + j, centre ((i + 1/2) + (j + 1/2)i)*{number(CELL)}), "
+           f"_ERFCX_P[k][cell] (dafgen/codegen/special.py,",
+           f"# mpmath at {TABLE_DPS} digits): of e(t) = sqrt(pi)*erfcx(t) in the cells inside "
+           f"[0, {number(E_CELLS)}]^2",
+           "# (where f = 1 - t*e cancels little), of f(t) = 1 - t*e(t) in every other cell "
+           "(|t| >= 1,",
+           "# where e = (1 - f)/t cancels little).",
+           "# Printed as real and imaginary parts (twice as compact; the sum is exact).",
            "_ERFCX_P = np.array(["]
     for k in range(DEGREE + 1):
-        out += _row(P[k])
-    out += ["])", f"_ERFCX_C = np.array([(i + 0.5) + 1j * (j + 0.5) for i in range({GRID}) "
-            f"for j in range({GRID_IM})])"]
+        out += _row(P[k].real)
+    out += ["]) + 1j * np.array(["]
+    for k in range(DEGREE + 1):
+        out += _row(P[k].imag)
+    out += ["])", f"_ERFCX_C = np.array([complex((i + 0.5) * {number(CELL)}, (j + 0.5) * "
+            f"{number(CELL)}) for i in range({NCELL})",
+            f"                     for j in range({NCELL})])"]
     out += [
         "", "",
         "def _erfcx_f(t):",
         "    # (sqrt(pi)*erfcx(t), 1 - t*sqrt(pi)*erfcx(t)) for Re(t) >= 0: Taylor cells for",
-        f"    # Re(t) < {GRID}, |Im(t)| < {GRID_IM}; elsewhere the Laplace continued fraction",
-        "    # (|t| < 7) or the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN",
-        "    # stays NaN).",
+        f"    # Re(t) < {reach}, |Im(t)| < {reach} (conjugate symmetry for Im(t) < 0); "
+        "elsewhere",
+        f"    # (|t| >= {reach}) the asymptotic series in 1/(2 t**2) (ASYMPTOTIC_BANDS; NaN "
+        "stays NaN).",
         "    e = np.empty_like(t)",
         "    f = np.empty_like(t)",
-        "    a2 = t.real * t.real + t.imag * t.imag",
-        f"    near = (t.real < {number(float(GRID))}) & "
-        f"(np.abs(t.imag) < {number(float(GRID_IM))})",
+        f"    near = (t.real < {reach}) & (np.abs(t.imag) < {reach})",
         "    m = np.flatnonzero(near)",
         "    if m.size:",
         "        u = t[m]",
-        "        flip = u.imag < 0",
-        "        u[flip] = np.conj(u[flip])",
-        f"        i = np.minimum(u.real.astype(np.intp), {GRID - 1})",
-        f"        c = i * {GRID_IM} + np.minimum(u.imag.astype(np.intp), {GRID_IM - 1})",
+        "        sg = np.where(u.imag < 0, -1.0, 1.0)",
+        "        u.imag *= sg",
+        f"        ix = (u.real * {inv}).astype(np.intp)",
+        f"        iy = (u.imag * {inv}).astype(np.intp)",
+        f"        c = ix * {NCELL} + iy",
         "        h = u - np.take(_ERFCX_C, c)",
-        "        q = np.take(_ERFCX_P, c, axis=1)",
-        f"        p = q[{DEGREE}].copy()",
-        f"        for k in range({DEGREE - 1}, -1, -1):",
+        "        # Horner, one coefficient row gathered per step (no (degree, n) gather: it",
+        "        # would not stay in cache)",
+        f"        p = _ERFCX_P[{DEGREE}].take(c)",
+        "        p *= h",
+        f"        p += _ERFCX_P[{DEGREE - 1}].take(c)",
+        f"        for k in range({DEGREE - 2}, -1, -1):",
         "            p *= h",
-        "            p += q[k]",
-        "        zero = c == 0",
-        "        ee = p.copy()",
-        "        ff = p.copy()",
-        "        nz = ~zero",
-        "        ee[nz] = (1.0 - p[nz]) / u[nz]",
-        "        ff[zero] = 1.0 - u[zero] * p[zero]",
-        "        ee[flip] = np.conj(ee[flip])",
-        "        ff[flip] = np.conj(ff[flip])",
+        "            p += _ERFCX_P[k].take(c)",
+        "        with np.errstate(divide='ignore', invalid='ignore'):",
+        "            ee = (1.0 - p) / u   # the f cells; the e cells (u may be 0) replaced below",
+        f"        k = np.flatnonzero((ix < {ne}) & (iy < {ne}))   # the e cells",
+        "        if k.size:",
+        "            pk = p[k]",
+        "            ee[k] = pk",
+        "            p[k] = 1.0 - u[k] * pk",
+        "        ee.imag *= sg",
+        "        p.imag *= sg",
         "        e[m] = ee",
-        "        f[m] = ff",
+        "        f[m] = p",
         "    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn",
-        "    a2r = a2[rest]",
+        "    tr = t[rest]",
+        "    a2r = tr.real * tr.real + tr.imag * tr.imag",
     ]
 
     def band(hi):
@@ -241,26 +275,15 @@ def erfcx_code():
         return [f"    b = a2r < {number(hi * hi)}", "    m = rest[b]", "    rest = rest[~b]",
                 "    a2r = a2r[~b]"]
 
-    for hi, n in CF_BANDS:
-        out += band(hi) + [
-            "    if m.size:",
-            "        u = t[m]",
-            "        d = u.copy()",
-            f"        for k in range({n}, 2, -1):",
-            "            d = u + (0.5 * k) / d",
-            "        q = 0.5 / (u + 1.0 / d)",
-            "        s = u + q",
-            "        e[m] = 1.0 / s",
-            "        f[m] = q / s",
-        ]
     for hi, n in ASYMPTOTIC_BANDS:
         coeffs = [float((-1) ** j * mpmath.fac2(2 * j + 1)) for j in range(n)]
         out += band(hi) + [
             "    if m.size:",
             "        v = 1.0 / t[m]",
             "        w = 0.5 * v * v",
-            f"        p = np.full(m.shape, {number(coeffs[-1])}, dtype=np.complex128)",
-            f"        for c in {_tuple(coeffs[-2::-1])}:",
+            f"        p = w * {number(coeffs[-1])}",
+            f"        p += {number(coeffs[-2])}",
+            f"        for c in {_tuple(coeffs[-3::-1])}:",
             "            p *= w",
             "            p += c",
             "        q = w * p",
@@ -297,9 +320,13 @@ def runtime_code(consts):
         "        z = g[mid]",
         "        out[mid] += _G_ASQ * z * np.exp(z * (_G_C1 + z * _G_INV4A))",
         "    with np.errstate(over='ignore', invalid='ignore', under='ignore'):",
-        "        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot)",
-        "        need = ~(np.exp(2.0 * g.real) * (_G_B0 * _G_B0)",
-        "                 <= 7.52316384526264e-37 * (out.real * out.real + out.imag * out.imag))",
+        "        # e^Re(g) * B0 <= 2^-60 |out|, squared (no hypot); the exponent clipped at -300",
+        "        # (only ever overstates e^Re(g); exp is 2.5x slower where it underflows) and",
+        "        # |out|^2 capped at 1e300 (only ever understates it: an overflow to inf beside an",
+        "        # infinite e^(2 Re g) would skip the e^g side where it is all of Phi)",
+        "        need = ~(np.exp(np.maximum(2.0 * g.real, -300.0)) * (_G_B0 * _G_B0)",
+        "                 <= 7.52316384526264e-37",
+        "                 * np.minimum(out.real * out.real + out.imag * out.imag, 1e300))",
         "    m = np.flatnonzero(need)",
         "    if m.size:",
         "        z = g[m]",
@@ -435,22 +462,23 @@ def _check_table(where):
     ns = {"np": np}
     exec(runtime_code(_dummy_consts()), ns)   # noqa: S102 - our own generated code
     rng = np.random.default_rng(13)
-    r = np.concatenate([rng.uniform(0, GRID_IM + 3, 300), np.geomspace(GRID, 1e6, 120)])
+    r = np.concatenate([rng.uniform(0, REACH + 3, 300), np.geomspace(REACH, 1e6, 120)])
     th = rng.uniform(-np.pi / 2, np.pi / 2, r.size)
     th[::7] = np.pi / 2
     th[1::7] = -np.pi / 2
     th[2::7] = 0.0
     t = r * np.exp(1j * th)
     t.real = np.maximum(t.real, 0.0)
-    # the cell corners, where the Taylor remainder is largest (|h| = sqrt(2)/2): degree 26
-    # passed the random points at 2.5 eps but is 7.6 eps off there; degree 30 is 2.8
-    corner = np.array([complex(i + di, j + dj) for i in range(GRID) for j in range(GRID_IM)
-                       for di in (1e-12, 1 - 1e-12) for dj in (1e-12, 1 - 1e-12)])
+    # the cell corners, where the Taylor remainder is largest (|h| = sqrt(2)/4); with unit
+    # cells degree 26 passed the random points at 2.5 eps but was 7.6 eps off there
+    corner = np.array([complex((i + di) * CELL, (j + dj) * CELL) for i in range(NCELL)
+                       for j in range(NCELL) for di in (1e-12, 1 - 1e-12)
+                       for dj in (1e-12, 1 - 1e-12)])
     t = np.concatenate([t, corner, np.conj(corner)])
-    edge = rng.uniform(0, GRID_IM, 40)       # both sides of the cell/fraction seams
-    t = np.concatenate([t, GRID * (1 - 1e-12) + 1j * edge, GRID * (1 + 1e-12) + 1j * edge,
-                        edge * 6 / 7 + 1j * GRID_IM * (1 - 1e-12),
-                        edge * 6 / 7 + 1j * GRID_IM * (1 + 1e-12)])
+    edge = rng.uniform(0, REACH, 40)       # both sides of the cell/series seams
+    t = np.concatenate([t, REACH * (1 - 1e-12) + 1j * edge, REACH * (1 + 1e-12) + 1j * edge,
+                        edge + 1j * REACH * (1 - 1e-12), edge + 1j * REACH * (1 + 1e-12),
+                        REACH * np.exp(1j * rng.uniform(0, np.pi / 2, 40)) * (1 + 1e-12)])
     e, f = ns["_erfcx_f"](t)
     worst = 0.0
     with mpmath.workdps(TABLE_DPS):
@@ -598,7 +626,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
         f"a = {float(sympy.N(a)):.17g}, c = {float(sympy.N(c)):.17g}")
     consts = constants(parts, where)
     werr = _check_table(where)
-    log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
+    log(f"scaled erfc evaluator (Taylor cells + asymptotic series) against mpmath: worst "
         f"{werr:.2g} eps")
     code = runtime_code(consts)
     if wants_refine(valid):      # phi_partial's closed form (build.py wires the call)
@@ -610,5 +638,5 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
               "rewritten so that nothing cancels or overflows")
     meta = {"kind": '"special function"', "route": '"scaled erfc"',
             "gaussian": f"({consts['A']!r}, {float(sympy.N(a))!r}, {float(sympy.N(c))!r})",
-            "taylor_cells": str(GRID * GRID_IM), "taylor_degree": str(DEGREE)}
+            "taylor_cells": str(NCELL * NCELL), "taylor_degree": str(DEGREE)}
     return Fallback(zero=zero, code=code, method=method, meta=meta)

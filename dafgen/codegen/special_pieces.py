@@ -40,6 +40,8 @@ evaluations 20 digits apart agree to 28 digits) out to |γ| = 1e4, and 30-digit 
 of Eq. (13) for |γ| ≤ 20: worst error ≤ 8 ε max(1, κ), or ShapeError.
 """
 
+import math
+
 import mpmath
 import sympy
 
@@ -139,7 +141,16 @@ def plan(valid, where):
 
 
 def runtime_code(pl):
-    """``_outer`` (numpy only) for the plan ``pl``."""
+    """``_outer`` (numpy only) for the plan ``pl``.
+
+    Terms in order of their weight: first the breakpoints at ξ = 1 (weight 1) and the
+    straddles, then the others by decreasing x_j with r̃(0)e^γ joined to the one at 0; a
+    breakpoint term e^{γ(1−x_j)}C_j and all after it are skipped where their bound
+    Σ_{k≥j} e^{Re γ(1−x_k)}·B_k is at most 2^-60 of the sum so far (|C_k| ≤ B_k: per
+    Gaussian end |A g|(2 F_MAX + |σ|√π), |e| ≤ √π and |f| ≤ F_MAX on Re t ≥ 0, checked by
+    special._check_table; per polynomial part Σ|D_k||γ|^{−k}), so what is skipped is at
+    most 2^-60 of the value.
+    """
     out = [special.erfcx_code(), "", ""]
     r1 = number(-pl["r1"]) if pl["r1"] else "0.0"
     out += [
@@ -150,62 +161,125 @@ def runtime_code(pl):
         "    p = t.real >= 0",
         "    e, f = _erfcx_f(np.where(p, t, -t))",
         "    se = sig * e",
-        "    return ag * np.where(p, f + se, f - se), p",
+        "    return ag * np.where(p, f + se, f - se)",
         "", "",
         "def _outer(g):",
         "    # Phi = r(0) e^g - r(1) + sum_j e^(g(1 - x_j)) C_j(g) + straddles (module docstring",
-        "    # of dafgen/codegen/special_pieces.py); Re(g(1 - x_j)) > 700 in logarithms.",
+        "    # of dafgen/codegen/special_pieces.py); Re(g(1 - x_j)) > 700 in logarithms. The",
+        "    # terms with x_j < 1 by decreasing x_j, each (with all after it) skipped where the",
+        "    # bound of what is left, sum_k e^(Re(g)(1 - x_k)) B_k, is <= 2^-60 |sum so far|.",
         *(["    u = 1.0 / g"] if any(any(b["poly"]) for b in pl["bps"]) else []),
         f"    out = np.full(g.shape, {r1}, dtype=np.complex128)",
     ]
-    if pl["r0"]:
-        out.append(f"    out += {number(pl['r0'])} * np.exp(g)")
-    for j, b in enumerate(pl["bps"]):
-        terms = []
+
+    def c_lines(b, var, uvar):
+        """Lines computing C_j into ``c`` for the breakpoint ``b`` at the values ``var``."""
+        lines, terms = [], []
         for side, sign in (("left", "+"), ("right", "-")):
             i = b[side]
             if i is None:
                 continue
             gp = pl["gauss"][i]
             sig, ag = gp["ends"]["hi" if side == "left" else "lo"]
-            name = f"p{i}{'h' if side == 'left' else 'l'}"
-            out.append(f"    v{side[0]}, {name} = _gend(g, {number(gp['half'])}, {number(sig)}, "
-                       f"{number(ag)})")
+            lines.append(f"v{side[0]} = _gend({var}, {number(gp['half'])}, {number(sig)}, "
+                         f"{number(ag)})")
             terms.append(f"{sign} v{side[0]}")
         poly = b["poly"]
         if any(poly):
-            # sum_k D_k u**k, k >= 1 (Horner)
             h = number(poly[-1])
             for k in range(len(poly) - 2, 0, -1):
-                h = f"({h}) * u + {number(poly[k])}" if poly[k] else f"({h}) * u"
-            terms.append(f"+ ({h}) * u")
-        if terms:
-            expr = " ".join(terms)
-            out.append(f"    c{j} = {expr[2:] if expr.startswith('+ ') else expr}")
+                h = f"({h}) * {uvar} + {number(poly[k])}" if poly[k] else f"({h}) * {uvar}"
+            terms.append(f"+ ({h}) * {uvar}")
+        expr = " ".join(terms)
         if not terms:
-            continue
+            return []
+        return lines + [f"c = {expr[2:] if expr.startswith('+ ') else expr}"]
+
+    def bound(b):
+        """(constant part, polynomial |D_k| list) of the bound B_j of |C_j|."""
+        const = 0.0
+        for side in ("left", "right"):
+            i = b[side]
+            if i is None:
+                continue
+            sig, ag = pl["gauss"][i]["ends"]["hi" if side == "left" else "lo"]
+            const += abs(ag) * (2 * special.F_MAX + abs(sig) * math.sqrt(math.pi))
+        return const, [abs(v) for v in b["poly"]]
+
+    # 1. the breakpoints at x = 1: weight 1, always
+    rest = []
+    for b in pl["bps"]:
+        lines = c_lines(b, "g", "u")
         if b["one_minus_x"] == 0.0:
-            out.append(f"    out += c{j}")
-        else:
-            om = number(b["one_minus_x"])
-            out += [
-                f"    w = g * {om}",
-                "    big = w.real > 700.0",
-                "    if big.any():",
-                f"        out += np.where(big, np.exp(w + np.log(c{j})), np.exp(w) * c{j})",
-                "    else:",
-                f"        out += np.exp(w) * c{j}",
-            ]
-    for i, gp in enumerate(pl["gauss"]):
+            out += ["    " + line for line in lines] + (["    out += c"] if lines else [])
+        elif lines or (b["x"] == 0.0 and pl["r0"]):
+            rest.append(b)
+    # 2. the straddles (Re t(l) < 0 <= Re t(h) of a Gaussian piece)
+    for gp in pl["gauss"]:
         if gp is None:
             continue
+        lo, hi = gp["ends"]["lo"][0], gp["ends"]["hi"][0]
         out += [
-            f"    mid = np.flatnonzero(p{i}h & ~p{i}l)",
+            f"    t = g * {number(gp['half'])}",
+            f"    mid = np.flatnonzero(((t + {number(hi)}).real >= 0) & ~((t + {number(lo)})"
+            ".real >= 0))",
             "    if mid.size:",
             "        z = g[mid]",
             f"        out[mid] += {number(gp['asq'])} * z * np.exp(z * ({number(gp['c1'])} + "
             f"z * {number(gp['inv4a'])}))",
         ]
+    # 3. the others by decreasing x (decreasing weight where Re g < 0), skipped where
+    #    negligible; r(0) e^g joins the term at x = 0 (there is always a breakpoint at 0)
+    rest.sort(key=lambda b: -b["x"])
+    if rest:
+        if any(any(b["poly"]) for b in rest):
+            out.append("    au = np.abs(u)")
+        out += ["    with np.errstate(over='ignore', under='ignore', invalid='ignore'):",
+                "        # e^(Re(g)(1 - x_j)) B_j summed from the last; the exponent clipped at "
+                "-300",
+                "        # (only ever overstates it; exp is 2.5x slower where it underflows)",
+                "        gr = g.real"]
+        for k, b in enumerate(rest):
+            const, poly = bound(b)
+            if b["x"] == 0.0:
+                const += abs(pl["r0"])
+            bnd = number(const)
+            if any(poly):
+                h = number(poly[-1])
+                for q in range(len(poly) - 2, 0, -1):
+                    h = f"({h}) * au + {number(poly[q])}" if poly[q] else f"({h}) * au"
+                bnd = f"({bnd} + ({h}) * au)"
+            out.append(f"        b{k} = np.exp(np.maximum(gr * {number(b['one_minus_x'])}, "
+                       f"-300.0)) * {bnd}")
+        for k in range(len(rest) - 2, -1, -1):
+            out.append(f"        b{k} += b{k + 1}")
+        out.append("    m = np.arange(g.size)")
+        for k, b in enumerate(rest):
+            om = number(b["one_minus_x"])
+            lines = c_lines(b, "z", "u[m]")
+            if b["x"] == 0.0 and pl["r0"]:
+                lines = lines + ([f"c += {number(pl['r0'])}"] if lines else
+                                 [f"c = np.full(z.shape, {number(pl['r0'])}, "
+                                  "dtype=np.complex128)"])
+            if k == 0:
+                out += ["    # where bound > 2^-60 |sum so far|, squared; |sum|^2 capped at 1e300 "
+                        "(only ever",
+                        "    # understates it; an overflow to inf would skip everything)"]
+            out += [
+                "    a = out[m]",
+                f"    m = m[~(b{k}[m] ** 2 <= 7.52316384526264e-37",
+                "            * np.minimum(a.real * a.real + a.imag * a.imag, 1e300))]",
+                "    if m.size:",
+                "        z = g[m]",
+                *["        " + line for line in lines],
+                f"        w = z * {om}",
+                "        big = w.real > 700.0",
+                "        if big.any():",
+                "            with np.errstate(divide='ignore'):",
+                "                out[m] += np.where(big, np.exp(w + np.log(c)), np.exp(w) * c)",
+                "        else:",
+                "            out[m] += np.exp(w) * c",
+            ]
     out += [
         "    # Phi is real for real gamma: drop the rounding-level imaginary part.",
         "    out.imag[g.imag == 0] = 0.0",
@@ -280,7 +354,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     kinds = [k for k, _ in classify(valid)]
     log(f"pieces: {', '.join(kinds)}")
     werr = special._check_table(where)
-    log(f"scaled erfc evaluator (Taylor cells + continued fraction) against mpmath: worst "
+    log(f"scaled erfc evaluator (Taylor cells + asymptotic series) against mpmath: worst "
         f"{werr:.2g} eps")
     code = runtime_code(pl)
     zero = special.series_and_check(code, quadrature, symmetric, _ExactPieces(valid), log,
@@ -290,6 +364,6 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
               "form per piece, the end values telescoped so that nothing cancels or overflows")
     meta = {"kind": '"special function"', "route": '"scaled erfc, several pieces"',
             "pieces": f"({', '.join(repr(k) for k in kinds)},)",
-            "taylor_cells": str(special.GRID * special.GRID_IM),
+            "taylor_cells": str(special.NCELL * special.NCELL),
             "taylor_degree": str(special.DEGREE)}
     return Fallback(zero=zero, code=code, method=method, meta=meta)
