@@ -178,3 +178,26 @@ def test_library_gaussian_far_out_follows_the_end_expansion():
     got = mod.phi(z)
     rel = np.abs(got - want) / size
     assert rel.max() <= 4 * EPS, (rel.max(), z[np.argmax(rel)])
+
+
+def test_e_gamma_side_is_kept_where_the_squares_overflow():
+    """σ = 0.03 b (a = 1/(2σ²) ≈ 556, inside the route's exponent limit): at Re γ = 450…550,
+    in the straddle strip, |Φ| ~ e^{360} so |out|² overflows, and e^{2 Re γ} overflows too;
+    the skip test of the e^γ side (e^{Re γ}B₀ ≤ 2^-60 |out|) compared inf with inf and
+    dropped a side that is 20 % of Φ there (error ~1e10 × the bar). The side's test now caps
+    |out|² at 1e300. Against the exact erf form of tests/reference.py (mpmath)."""
+    sig = sympy.Rational(3, 100)
+    low = sympy.exp(-1 / (8 * sig**2))
+    r = (sympy.exp(-(xi - sympy.Rational(1, 2)) ** 2 / (2 * sig**2)) - low) / (1 - low)
+    parts = special.gaussian_parts(_valid(r))
+    ns = {"np": np}
+    exec(special.runtime_code(special.constants(parts, "narrow.py")), ns)   # noqa: S102
+    z = np.array([450.0, 500.0, 550.0, 500 + 40j, 520 - 300j, 300.0, -400 + 30j])
+    with np.errstate(all="ignore"):
+        got = ns["_outer"](z.astype(complex))
+    ref = GaussianReference("0.03")
+    worst = 0.0
+    for g, val in zip(z, got):
+        want, kappa = ref.phi_and_kappa(g)
+        worst = max(worst, abs(val - want) / abs(want) / (max(1, kappa) * EPS))
+    assert math.isfinite(worst) and worst <= 8, worst
