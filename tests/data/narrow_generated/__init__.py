@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "a51910a96db0f559760963fbce28b94d",
-    "gaussian_b10.py": "5b37aedd59bcd088836f0209283b36d9",
-    "gaussian_b20.py": "043886a76e3d1dbee1369ab768d9dd15",
+    "flat_gauss_edges.py": "4c81ca94ee9dbcc461aa90dcd9dcdab0",
+    "gaussian_b10.py": "1a6dfc40fd072c4819e3bee023c762a2",
+    "gaussian_b20.py": "dd63d54c7d4fce1c3fedd3a80982fa8b",
 }
 
 __all__ = list(SHAPES)
