@@ -30,7 +30,13 @@ with the polynomial parts of C_j combined exactly (jumps of the derivatives, sym
 digits) and the Gaussian parts evaluated by the module's own scaled erfc
 (:func:`dafgen.codegen.special.erfcx_code`, ≤ 4 ε against mpmath, checked before writing).
 Re(γ(1 − x_j)) > 700 goes through logarithms; the straddle exponent is bounded at
-generation time (refused above special.MAX_EXPONENT).
+generation time (refused above special.MAX_EXPONENT). The terms are summed by decreasing
+weight (x_j = 1 and the straddles first, then decreasing x_j), and a term e^{γ(1−x_j)}C_j
+is skipped, with all after it, where the bound Σ_{k≥j} e^{Re γ(1−x_k)}B_k (|C_k| ≤ B_k) of
+what is left is at most 2^-60 of the sum so far (:func:`runtime_code`): far into the left
+half-plane only the terms at ξ = 1 are evaluated (flat pothole with Gaussian edges:
+7.5 np.exp per value on the DAF benchmark's points instead of 11.9, with the degree-20
+evaluator of 2026-12-15).
 
 ## Checks before anything is written
 
