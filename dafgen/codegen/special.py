@@ -188,6 +188,14 @@ def _tuple(values):
 
 
 def _row(values):
+    """``[...],`` of complex literals, 8-space indented, lines within 100 (also used by
+    :mod:`~dafgen.codegen.bessel`)."""
+    text = ", ".join(number(complex(v)) for v in values) + ","
+    body = textwrap.wrap(text, width=92, break_long_words=False, break_on_hyphens=False)
+    return ["    ["] + ["        " + line for line in body] + ["    ],"]
+
+
+def _real_row(values):
     """``[...],`` of float literals, 8-space indented, lines within 100."""
     text = ", ".join(number(float(v)) for v in values) + ","
     body = textwrap.wrap(text, width=92, break_long_words=False, break_on_hyphens=False)
@@ -218,10 +226,10 @@ def erfcx_code():
            "# Printed as real and imaginary parts (twice as compact; the sum is exact).",
            "_ERFCX_P = np.array(["]
     for k in range(DEGREE + 1):
-        out += _row(P[k].real)
+        out += _real_row(P[k].real)
     out += ["]) + 1j * np.array(["]
     for k in range(DEGREE + 1):
-        out += _row(P[k].imag)
+        out += _real_row(P[k].imag)
     out += ["])", f"_ERFCX_C = np.array([complex((i + 0.5) * {number(CELL)}, (j + 0.5) * "
             f"{number(CELL)}) for i in range({NCELL})",
             f"                     for j in range({NCELL})])"]
