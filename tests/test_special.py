@@ -72,14 +72,22 @@ def _evaluator():
 
 
 def test_scaled_erfc_evaluator_against_mpmath():
-    """e(t) = √π erfcx(t), f(t) = 1 − t e(t) on Re t ≥ 0: Taylor cells, both sides of every
-    cell seam and of the continued-fraction boundary, the imaginary axis, |t| to 1e200."""
+    """e(t) = √π erfcx(t), f(t) = 1 − t e(t) on Re t ≥ 0: Taylor cells (side 1/2 on
+    [0, 7] × [0, 7], mirrored for Im t < 0), both sides of every cell seam and of the seam
+    with the asymptotic series (Re t = 7, |Im t| = 7, |t| = 7), the cell corners (where the
+    Taylor remainder is largest), the imaginary axis, |t| to 1e200."""
     rng = np.random.default_rng(31)
-    t = [rng.uniform(0, 6, 200) + 1j * rng.uniform(-7, 7, 200)]
-    for k in range(7):                       # seams between cells, both sides
+    w, n, reach = special.CELL, special.NCELL, special.REACH
+    assert (w, n, reach) == (0.5, 14, 7.0)       # the layout this docstring describes
+    t = [rng.uniform(0, reach, 300) + 1j * rng.uniform(-reach, reach, 300)]
+    for k in range(n + 1):                   # seams between cells, both sides
         for d in (-1e-12, 1e-12):
-            t.append(rng.uniform(0, 6, 6) + 1j * (k + d))
-            t.append((k + d if k < 6 else 6 + d) + 1j * rng.uniform(-7, 7, 6))
+            t.append(rng.uniform(0, reach, 4) + 1j * (k * w + d))
+            t.append(rng.uniform(0, reach, 4) - 1j * (k * w + d))
+            t.append(max(k * w + d, 0.0) + 1j * rng.uniform(-reach, reach, 6))
+    corner = np.array([complex(i * w, j * w) for i in range(n + 1) for j in range(-n, n + 1)])
+    t += [corner + d for d in (1e-12 + 1e-12j, 1e-12 - 1e-12j, -1e-12 + 1e-12j, -1e-12 - 1e-12j)]
+    t.append(reach * (1 + 1e-12) * np.exp(1j * rng.uniform(-np.pi / 2, np.pi / 2, 30)))
     t.append(1j * rng.uniform(-40, 40, 40))                  # imaginary axis (Re t = 0)
     r = np.geomspace(6, 1e200, 80)
     t.append(r * np.exp(1j * rng.uniform(-np.pi / 2, np.pi / 2, r.size)))
@@ -170,3 +178,26 @@ def test_library_gaussian_far_out_follows_the_end_expansion():
     got = mod.phi(z)
     rel = np.abs(got - want) / size
     assert rel.max() <= 4 * EPS, (rel.max(), z[np.argmax(rel)])
+
+
+def test_e_gamma_side_is_kept_where_the_squares_overflow():
+    """σ = 0.03 b (a = 1/(2σ²) ≈ 556, inside the route's exponent limit): at Re γ = 450…550,
+    in the straddle strip, |Φ| ~ e^{360} so |out|² overflows, and e^{2 Re γ} overflows too;
+    the skip test of the e^γ side (e^{Re γ}B₀ ≤ 2^-60 |out|) compared inf with inf and
+    dropped a side that is 20 % of Φ there (error ~1e10 × the bar). The side's test now caps
+    |out|² at 1e300. Against the exact erf form of tests/reference.py (mpmath)."""
+    sig = sympy.Rational(3, 100)
+    low = sympy.exp(-1 / (8 * sig**2))
+    r = (sympy.exp(-(xi - sympy.Rational(1, 2)) ** 2 / (2 * sig**2)) - low) / (1 - low)
+    parts = special.gaussian_parts(_valid(r))
+    ns = {"np": np}
+    exec(special.runtime_code(special.constants(parts, "narrow.py")), ns)   # noqa: S102
+    z = np.array([450.0, 500.0, 550.0, 500 + 40j, 520 - 300j, 300.0, -400 + 30j])
+    with np.errstate(all="ignore"):
+        got = ns["_outer"](z.astype(complex))
+    ref = GaussianReference("0.03")
+    worst = 0.0
+    for g, val in zip(z, got):
+        want, kappa = ref.phi_and_kappa(g)
+        worst = max(worst, abs(val - want) / abs(want) / (max(1, kappa) * EPS))
+    assert math.isfinite(worst) and worst <= 8, worst
