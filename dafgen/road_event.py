@@ -45,7 +45,11 @@ are refined exactly as in ``WholeEvent`` (cubic Hermite start, secant steps on F
 F′ at an iterate from the kept Ψ of its bracket's left sample by the same Gauss–Legendre
 step over the part of the step it needs, ``WholeEvent._refine``); the stretches with no
 pair on (free vibration) are searched by :func:`dafgen.harmonics.signed_extremes` with the
-window extremes as floors, from the exact P at their start.
+window extremes as floors, from the exact P at their start, only where the bound of
+:func:`_stretch_bound` (Σ|c|, or the pair bound for modes of close frequency) can beat them.
+A contact that crosses the same s range on the same steps as one before it (the rear axle
+after the front) takes that march as it is (Φ(γ, s) of a feature does not depend on the
+contact).
 """
 
 from __future__ import annotations
