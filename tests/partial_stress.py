@@ -86,6 +86,23 @@ def reference_rows(ref, pairs):
     return rows
 
 
+def cached_rows(refs, name, script):
+    """(γ, s, Φ, κ_γ, κ_s) arrays of ``name`` in a loaded cache ``refs``; a clear failure
+    naming the ``script`` that fills it when the cache has none."""
+    assert name in refs, f"no cached references for {name}: run python tests/{script}"
+    rows = np.array(refs[name])
+    return (rows[:, 0] + 1j * rows[:, 1], rows[:, 2], rows[:, 3] + 1j * rows[:, 4],
+            rows[:, 5], rows[:, 6])
+
+
+def bar_error(got, ref, kappa, eps=2.220446049250313e-16):
+    """|got − ref| / (|ref|·max(1, κ)·ε) elementwise (0 where both are 0, inf where only
+    ``ref`` is)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(ref == 0, np.where(got == 0, 0.0, np.inf),
+                        np.abs(got - ref) / np.abs(ref) / (np.maximum(1.0, kappa) * eps))
+
+
 def load_json(path):
     return json.loads(path.read_text()) if path.exists() else {}
 

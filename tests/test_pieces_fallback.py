@@ -18,7 +18,7 @@ import mpmath
 import numpy as np
 import pytest
 import sympy
-from partial_stress import load_json
+from partial_stress import bar_error, cached_rows, load_json
 from piece_stress import DATA, GEN_DIR, SHAPE_DIR, pairs_for, valid_shape
 
 from dafgen.codegen import pieces_fallback
@@ -40,16 +40,11 @@ def _module(name="arc_edges"):
 
 
 def _rows(name="arc_edges"):
-    assert name in REFS, f"no cached references for {name}: run python tests/piece_stress.py"
-    rows = np.array(REFS[name])
-    return (rows[:, 0] + 1j * rows[:, 1], rows[:, 2], rows[:, 3] + 1j * rows[:, 4],
-            rows[:, 5], rows[:, 6])
+    return cached_rows(REFS, name, "piece_stress.py")
 
 
 def _err(got, ref, kappa):
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(ref == 0, np.where(got == 0, 0.0, np.inf),
-                        np.abs(got - ref) / np.abs(ref) / (np.maximum(1.0, kappa) * EPS))
+    return bar_error(got, ref, kappa, EPS)
 
 
 def test_cache_matches_stress_set():

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 import sympy
 from narrow_stress import DATA, GEN_DIR, SHAPE_DIR, SHAPES, load, pairs_for, reference_for
+from partial_stress import bar_error, cached_rows
 from reference import GaussianReference
 from stress import stress_points
 
@@ -43,16 +44,11 @@ def _module(name):
 
 
 def _rows(name):
-    assert name in REFS, f"no cached references for {name}: run python tests/narrow_stress.py"
-    rows = np.array(REFS[name])
-    return (rows[:, 0] + 1j * rows[:, 1], rows[:, 2], rows[:, 3] + 1j * rows[:, 4],
-            rows[:, 5], rows[:, 6])
+    return cached_rows(REFS, name, "narrow_stress.py")
 
 
 def _err(got, ref, kappa):
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(ref == 0, np.where(got == 0, 0.0, np.inf),
-                        np.abs(got - ref) / np.abs(ref) / (np.maximum(1.0, kappa) * EPS))
+    return bar_error(got, ref, kappa, EPS)
 
 
 @pytest.mark.parametrize("name", SHAPES)

@@ -40,13 +40,12 @@ import mpmath
 import numpy as np
 import sympy
 
-from dafgen.codegen import fallback, special_pieces
+from dafgen.codegen import fallback, special, special_pieces
 from dafgen.codegen.fallback import BAR, R_L, S_RAYS, Fallback, _score
 from dafgen.codegen.moments import ShapeQuadrature
 from dafgen.codegen.pieces import Piece
 from dafgen.codegen.printer import horner, number
 from dafgen.codegen.safe_expr import ShapeError
-from dafgen.codegen.series import SCORE_SLACK, choose_radius
 from dafgen.codegen.symbols import xi
 
 S_RAYS_TRIES = (S_RAYS, 20.0, 30.0, 40.0)   # where a piece's end rays start (fallback.routes)
@@ -231,10 +230,7 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     def outer_error(z, phi, dphi):
         return np.full(np.shape(z), OUTER_ESTIMATE)
 
-    _, _, table = choose_radius(quadrature, 0, fallback.R_S_CANDIDATES, outer_error, symmetric)
-    best = min(max(s, o) for _, s, o in table)
-    radius = max(r for r, s, o in table if max(s, o) <= SCORE_SLACK * best)
-    zero, score, _ = choose_radius(quadrature, 0, [radius], outer_error, symmetric)
+    zero, score = special.series_about_zero(quadrature, outer_error, symmetric)
     log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
         f"error {score:.2g} x max(1, kappa) eps")
 

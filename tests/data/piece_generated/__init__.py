@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "5cf20c6ff2b5b3964ffa52f7e5801203",
+    "arc_edges.py": "675ef4bf39f69ce7e784d6200df6cf60",
 }
 
 __all__ = list(SHAPES)

@@ -1,4 +1,4 @@
-"""Flat-bottomed pothole with circular-arc edges: quarter ellipses over a fifth of the width each."""
+"""Flat pothole with circular-arc edges: quarter ellipses, each over a fifth of the width."""
 
 from sympy import Piecewise, Rational, sqrt
 
