@@ -722,10 +722,12 @@ class RoadEvent(WholeEvent):
             all_t = np.concatenate([t_of(rr, cc), t_val[k]])
             all_on = np.concatenate([seg_on[sseg[rr]], seg_on[sseg[il[k]]]])
             name = "max" if sign > 0 else "min"
-            for window in (True, False):
-                key = ("window_" if window else "passage_") + name
-                self._reduce(out, key, all_case, all_o, sign * all_val, all_t,
-                             all_on if window else None, sign, m)
+            self._reduce(out, "window_" + name, all_case, all_o, sign * all_val, all_t,
+                         all_on, sign, m)
+            # the window holds only the on-segments' candidates so far (the free stretches
+            # come after): the passage extremes of these cases are the same values and times
+            for x in ("", "_t"):
+                out["passage_" + name + x][cases] = out["window_" + name + x][cases]
 
     def _free(self, cases, free, out):
         """Window extremes on the stretches with no pair on: harmonic sums from the exact
