@@ -14,7 +14,6 @@ digits, and two precisions of the same rule agree on the same wrong value (measu
 ``python tests/narrow_stress.py [name ...]`` stores them in ``tests/data/narrow_refs.json``.
 """
 
-import json
 import sys
 from fractions import Fraction
 from pathlib import Path
@@ -65,26 +64,20 @@ def reference_for(name):
 
 
 def compute(name):
-    ref = reference_for(name)
-    rows = []
-    for z, s in pairs_for(name):
-        v, kg, ks = ref(z, s)
-        rows.append([z.real, z.imag, s, v.real, v.imag, kg, ks])
-    return rows
+    from partial_stress import reference_rows
+    return reference_rows(reference_for(name), pairs_for(name))
 
 
 def load():
-    return json.loads(DATA.read_text()) if DATA.exists() else {}
+    from partial_stress import load_json
+    return load_json(DATA)
 
 
 def main(names):
+    from partial_stress import store_json
     for name in names:
         rows = compute(name)
-        data = load()
-        data[name] = rows
-        tmp = DATA.with_suffix(".tmp")
-        tmp.write_text(json.dumps(data, indent=0, sort_keys=True))
-        tmp.replace(DATA)
+        store_json(DATA, name, rows)
         print(name, len(rows), "references", flush=True)
 
 
