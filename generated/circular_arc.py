@@ -5054,16 +5054,19 @@ def _prefix(g, upto):
             # summed apart from the value they correct (one rounding per panel otherwise)
             base = pre[_PP_QT].copy()
             acc = np.zeros_like(base)
+            h = np.multiply.outer(0.5 * _PP_W[_PP_QT:upto], g)
+            em = 2.0 * np.exp(h) * np.sinh(h)
+            lim = 0.5 * np.abs(base)
             for q in range(_PP_QT, upto):
-                h = g * (0.5 * _PP_W[q])
-                acc += 2.0 * np.exp(h) * np.sinh(h) * (base + acc) + full[q]
-                pre[q + 1] = base + acc
+                acc += em[q - _PP_QT] * (base + acc) + full[q]
+                np.add(base, acc, out=pre[q + 1])
                 # re-based where the value has drifted (|acc| > |base|/2): base + acc
                 # never cancels by more than a factor 3 (a decaying exponential)
-                far = np.abs(acc) > 0.5 * np.abs(base)
+                far = np.abs(acc) > lim
                 if far.any():
                     base[far] = pre[q + 1][far]
                     acc[far] = 0.0
+                    lim[far] = 0.5 * np.abs(base[far])
     return pre
 
 
@@ -5261,18 +5264,22 @@ def _partial_1(g, x, prefix):
         z = g * _PP_WL[q]
         pre.append(cmath.exp(z) * pre[q] + z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q]))
     if p > _PP_QT:
-        # toward the algebraic end: compensated, as in _prefix (a local copy, not cached)
-        base = pre[_PP_QT]
-        acc = 0j
-        for q in range(_PP_QT, p):
+        # toward the algebraic end: compensated, as in _prefix; the state (base, acc and
+        # the values so far) cached per gamma under the key (gamma, 0)
+        st = prefix.get((g, 0))
+        if st is None:
+            st = prefix[(g, 0)] = [pre[_PP_QT], 0j, [pre[_PP_QT]]]
+        base, acc, vals = st
+        for q in range(_PP_QT + len(vals) - 1, p):
             z = g * _PP_WL[q]
             full = z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q])
             acc += 2.0 * cmath.exp(0.5 * z) * cmath.sinh(0.5 * z) * (base + acc) + full
+            vals.append(base + acc)
             if abs(acc) > 0.5 * abs(base):      # re-based, as in _prefix
                 base += acc
                 acc = 0j
-        pre = pre[:_PP_QT + 1] + [0j] * (p - _PP_QT)
-        pre[p] = base + acc
+        st[0], st[1] = base, acc
+        pre = {p: vals[p - _PP_QT]}       # the value at a_p (read below as pre[p])
     t = x - _PP_AL[p]
     z = g * t
     return cmath.exp(z) * pre[p] + z * _phi_sum_1(_PP_CL[p], z, t * _PP_IWL[p])

@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "675ef4bf39f69ce7e784d6200df6cf60",
+    "arc_edges.py": "1de3fc7a7ca213d932e88c9b3a314ac5",
 }
 
 __all__ = list(SHAPES)
