@@ -103,6 +103,17 @@ def bar_error(got, ref, kappa, eps=2.220446049250313e-16):
                         np.abs(got - ref) / np.abs(ref) / (np.maximum(1.0, kappa) * eps))
 
 
+def generate_check(shape_dir, gen_dir):
+    """``dafgen generate --check`` of a folder of test shapes against its committed
+    modules: (return code, output)."""
+    import subprocess
+
+    res = subprocess.run([sys.executable, "-m", "dafgen.cli", "generate", "--check",
+                          "--shapes", str(shape_dir), "--out", str(gen_dir)],
+                         capture_output=True, text=True)
+    return res.returncode, res.stdout + res.stderr
+
+
 def load_json(path):
     return json.loads(path.read_text()) if path.exists() else {}
 

@@ -11,14 +11,12 @@ fraction of the shape crossed, the contact entering it at s = 0.
 """
 
 import importlib.util
-import subprocess
-import sys
 
 import mpmath
 import numpy as np
 import pytest
 import sympy
-from partial_stress import bar_error, cached_rows, load_json
+from partial_stress import bar_error, cached_rows, generate_check, load_json
 from piece_stress import DATA, GEN_DIR, SHAPE_DIR, pairs_for, valid_shape
 
 from dafgen.codegen import pieces_fallback
@@ -141,7 +139,5 @@ def test_a_piece_with_an_irrational_end_exponent_is_refused(tmp_path):
 @pytest.mark.slow
 def test_generated_module_is_current():
     """The committed module is what ``dafgen generate`` writes from the shape file."""
-    res = subprocess.run([sys.executable, "-m", "dafgen.cli", "generate", "--check",
-                          "--shapes", str(SHAPE_DIR), "--out", str(GEN_DIR)],
-                         capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
+    rc, out = generate_check(SHAPE_DIR, GEN_DIR)
+    assert rc == 0, out

@@ -15,13 +15,12 @@ import importlib.util
 import math
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 import sympy
 from narrow_stress import DATA, GEN_DIR, SHAPE_DIR, SHAPES, load, pairs_for, reference_for
-from partial_stress import bar_error, cached_rows
+from partial_stress import bar_error, cached_rows, generate_check
 from reference import GaussianReference
 from stress import stress_points
 
@@ -145,10 +144,8 @@ def test_several_piece_route_refuses_a_too_narrow_edge():
 @pytest.mark.slow
 def test_narrow_modules_are_current():
     """The committed modules are what ``dafgen generate`` writes from the shape files."""
-    res = subprocess.run([sys.executable, "-m", "dafgen.cli", "generate", "--check",
-                          "--shapes", str(SHAPE_DIR), "--out", str(GEN_DIR)],
-                         capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
+    rc, out = generate_check(SHAPE_DIR, GEN_DIR)
+    assert rc == 0, out
 
 
 @pytest.mark.slow

@@ -50,7 +50,6 @@ from dafgen.codegen.symbols import xi
 
 S_RAYS_TRIES = (S_RAYS, 20.0, 30.0, 40.0)   # where a piece's end rays start (fallback.routes)
 NEAR = 40.0       # |γ| up to which the whole-shape quadrature is the reference
-OUTER_ESTIMATE = 2.0
 
 
 def applies(valid):
@@ -227,18 +226,8 @@ def prepare(valid, quadrature, symmetric, log, where="<shape>"):
     outer = ns["_outer"]
     live = [p for p in parts if not p.flat]
 
-    def outer_error(z, phi, dphi):
-        return np.full(np.shape(z), OUTER_ESTIMATE)
-
-    zero, score = special.series_about_zero(quadrature, outer_error, symmetric)
-    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
-        f"error {score:.2g} x max(1, kappa) eps")
-
-    rng = np.random.default_rng(2027)
-    mags = np.geomspace(zero.radius, 1e4, 28)
-    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
-    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
-                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    zero, pts = special.zero_and_check_points(quadrature, symmetric, log, 2027, 28)
+    rng = np.random.default_rng(2028)
     # every piece's own seams: |gamma w| at its series radius, R_L, and its band edges
     for p in live:
         for edge in (p.rt.zero.radius, R_L, *(lo for lo, _ in p.rt.bands)):

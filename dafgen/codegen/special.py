@@ -588,6 +588,25 @@ class _ExactErf(AdaptiveExact):
             return g * A * i + B * mpmath.expm1(g)
 
 
+def zero_and_check_points(quadrature, symmetric, log, seed, n):
+    """The series about 0 (:func:`series_about_zero`, the outer form's error taken as
+    OUTER_ESTIMATE) and the self-check points outside it: ``n`` magnitudes from its radius
+    to 1e4 at random angles of the left half-plane, on the imaginary axis, next to and on
+    the negative real axis, and in the strip 0 ≤ Re γ ≤ 3."""
+    def outer_error(z, phi, dphi):
+        return np.full(np.shape(z), OUTER_ESTIMATE)
+
+    zero, score = series_about_zero(quadrature, outer_error, symmetric)
+    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
+        f"error {score:.2g} x max(1, kappa) eps")
+    rng = np.random.default_rng(seed)
+    mags = np.geomspace(zero.radius, 1e4, n)
+    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
+    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
+                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    return zero, pts
+
+
 def series_and_check(code, quadrature, symmetric, exact, log, where, what):
     """The series about 0 for the outer ``code`` (its ``_outer``, executed here), then the
     self-check of ``_outer`` against ``exact.phi_and_kappa`` (an erf form at adaptive
@@ -597,17 +616,7 @@ def series_and_check(code, quadrature, symmetric, exact, log, where, what):
     exec(code, ns)   # noqa: S102 - the code that will be written
     outer = ns["_outer"]
 
-    def outer_error(z, phi, dphi):
-        return np.full(np.shape(z), OUTER_ESTIMATE)
-
-    zero, score = series_about_zero(quadrature, outer_error, symmetric)
-    log(f"series about 0: radius {zero.radius:.3g}, {len(zero.coeffs)} terms, estimated "
-        f"error {score:.2g} x max(1, kappa) eps")
-    rng = np.random.default_rng(2024)
-    mags = np.geomspace(zero.radius, 1e4, 24)
-    pts = mags * np.exp(1j * rng.uniform(np.pi / 2, np.pi, mags.size))
-    pts = np.concatenate([pts, 1j * mags, -mags + 1e-3j * mags, -mags,
-                          rng.uniform(0, 3, mags.size) + 1j * mags])
+    zero, pts = zero_and_check_points(quadrature, symmetric, log, 2024, 24)
     ref = [exact.phi_and_kappa(complex(v)) for v in pts]
     worst = _score(outer(pts), np.array([v for v, _ in ref]), np.array([k for _, k in ref]))
     # and the unchanged quadrature check where 30 digits suffice (|gamma| <= 20)
