@@ -118,7 +118,17 @@ def test_large_real_part_is_finite_where_representable_and_never_nan():
 
 
 def test_route_applies_only_to_several_pieces_without_gaussians():
+    from narrow_stress import valid_shape as narrow_shape
+
+    from dafgen.codegen.shape_file import read_shape
+    from dafgen.codegen.validate import validate
+
     assert pieces_fallback.applies(valid_shape("arc_edges"))
+    # Gaussian and polynomial pieces keep their own route; one piece is not several
+    assert not pieces_fallback.applies(narrow_shape("flat_gauss_edges"))
+    arc = validate(read_shape(str(SHAPE_DIR.parents[2] / "shapes" / "circular_arc.py")).expr,
+                   "circular_arc")
+    assert not pieces_fallback.applies(arc)
 
 
 def test_a_piece_with_an_irrational_end_exponent_is_refused(tmp_path):

@@ -74,8 +74,8 @@ class _Piece:
         self.lo_f = float(sympy.N(piece.lo, 30))
         self.hi_f = float(sympy.N(piece.hi, 30))
         self.w_f = float(sympy.N(self.w, 30))
-        eta = xi
-        f = sympy.diff(piece.expr, xi).subs(xi, piece.lo + self.w * eta) * self.w
+        # f(η) = w r̃′(l + wη), written in the same symbol xi (it plays η here)
+        f = sympy.diff(piece.expr, xi).subs(xi, piece.lo + self.w * xi) * self.w
         self.f = sympy.simplify(f)
         self.flat = _zero(self.f)
         if self.flat:
