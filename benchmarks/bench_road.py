@@ -1,16 +1,16 @@
 """Benchmark of measured profiles and roads (issue 10). Prints ratios measured in this run.
 
-Half-car (dafgen.models.half_car) over a 2000-sample profile (25 mm spacing, 50 m, random
+Half-car (dafgen.vehicle.models.half_car) over a 2000-sample profile (25 mm spacing, 50 m, random
 walk heights, fixed seed):
 
 1. Φ(γ) of the profile for ``--speeds`` speeds × 4 modes, against the yardstick of one
    complex ``np.exp`` per (γ, sample) (the least a direct sum would cost) and against one
    ``np.exp`` per γ;
 2. Φ(γ, ξ_k) at every sample (``phi_nodes``) for the same γ;
-3. the whole-event ``event_peak`` with the loads (``lift_off``) by ``dafgen.road.traverse``,
-   which for a road of profiles runs the node march of ``dafgen.profile_event``, for
+3. the whole-event ``event_peak`` with the loads (``lift_off``) by ``dafgen.road.road.traverse``,
+   which for a road of profiles runs the node march of ``dafgen.road.profile_event``, for
    ``--event-speeds`` speeds (default 1e4, the issue's target is ≤ 2 s), wall and CPU
-   seconds; against the general engine (``engine="general"``, dafgen.event.WholeEvent) on
+   seconds; against the general engine (``engine="general"``, dafgen.vehicle.event.WholeEvent) on
    ``--general-speeds`` of those speeds in the same run (seconds per speed, the ratio, and
    the largest relative difference of event_peak, max_load, min_load); and against
    whole-event time integration of the same profile at one speed (``dafgen.simulate``,
@@ -21,7 +21,7 @@ walk heights, fixed seed):
 5. a Road of 10 library features (cosine, half-sine, triangle, trapezoid, poly4 in turn,
    depths 1–3 cm, widths 0.3–1.2 m, 8 m apart) for ``--road-speeds`` speeds (default 1e4,
    the issue's target is ≤ 1 s), event_peak with the loads, wall and CPU seconds, by the
-   road march (``dafgen.road_event.RoadEvent``, what ``traverse`` uses for a road of library
+   road march (``dafgen.road.road_event.RoadEvent``, what ``traverse`` uses for a road of library
    features at many speeds); against the general engine (``engine="general"``) on
    ``--road-general-speeds`` (1000) of those speeds in the same run (seconds per speed, the
    ratio, the largest relative difference of event_peak, max_load, min_load); best of 3 runs
@@ -44,9 +44,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from dafgen import models  # noqa: E402
-from dafgen.profile import Profile  # noqa: E402
-from dafgen.road import Road, traverse  # noqa: E402
-from dafgen.simulation import simulate  # noqa: E402
+from dafgen.road.profile import Profile  # noqa: E402
+from dafgen.road.road import Road, traverse  # noqa: E402
+from dafgen.vehicle.simulation import simulate  # noqa: E402
 
 
 def uneven(prof):

@@ -41,7 +41,7 @@ FLEET = ROOT / "examples" / "fleet" / "fleet.toml"
 def _child(mode, survey, out_dir, chunk_rows):
     import numpy as np
 
-    from dafgen.screening import screen_to_files
+    from dafgen.screening.run import screen_to_files
 
     res = {}
     if mode == "inprocess":
@@ -55,7 +55,7 @@ def _child(mode, survey, out_dir, chunk_rows):
         import pandas as pd
 
         from dafgen.library import daf
-        from dafgen.screening import load_fleet
+        from dafgen.screening.run import load_fleet
 
         fleet = load_fleet(FLEET)
         df = pd.read_csv(survey, comment="#")

@@ -1,6 +1,6 @@
 """Benchmark of the vehicle runtime (issue 3 §7). Prints ratios measured in this one run.
 
-Half-car (dafgen.models.half_car), cosine pothole, depth 2 cm, a 1000 × 1000 grid of widths
+Half-car (dafgen.vehicle.models.half_car), cosine pothole, depth 2 cm, a 1000 × 1000 grid of widths
 b ∈ [0.05, 3] m × speeds v ∈ [2, 40] m/s:
 
 1. amplitudes and per-harmonic peaks of every contact force and mode by the DAF method
@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from dafgen import models  # noqa: E402
 from dafgen.library import daf  # noqa: E402
-from dafgen.simulation import simulate  # noqa: E402
+from dafgen.vehicle.simulation import simulate  # noqa: E402
 
 
 def _best(fn, repeat):
@@ -160,7 +160,7 @@ def main(argv=None):
               f"(goal <= 60 s); {t_event / t_w:.2f} x one process; results equal to "
               f"{np.max(np.abs(epw - ep)) / np.max(np.abs(ep)):.1e}")
     # the same sub-grid with Φ from phi_partial at every sample and refinement iterate (the
-    # march of dafgen.event switched off): the march's own gain, same process
+    # march of dafgen.vehicle.event switched off): the march's own gain, same process
     t0 = time.perf_counter()
     ev0 = veh.pothole(shape, depth, ew, es)
     for f in ev0._whole().features:

@@ -6,14 +6,14 @@ Data flows shape file → generated module → vehicle → forces:
   use from :mod:`dafgen.codegen.symbols`);
 * ``dafgen.daf("cosine")``: the generated module with ``phi``, ``shape`` and ``slope``;
 * ``dafgen.Vehicle``: modal data of a linear MDOF vehicle, and ``vehicle.pothole(...)``;
-* ``dafgen.models``: the built-in vehicles;
+* ``dafgen.models``: the built-in vehicles (module :mod:`dafgen.vehicle.models`);
 * ``dafgen.Profile`` (a measured road profile, exact for its piecewise-linear interpolant),
   ``dafgen.Road`` (features at positions) and ``dafgen.traverse(vehicle, road, speed)``:
-  real roads (modules :mod:`dafgen.profile`, :mod:`dafgen.road`);
+  real roads (modules :mod:`dafgen.road.profile`, :mod:`dafgen.road.road`);
 * ``dafgen.screen``: a pothole survey screened against a traffic fleet (a pandas DataFrame;
-  module :mod:`dafgen.screening`, needs the ``screen`` extra);
+  module :mod:`dafgen.screening.run`, needs the ``screen`` extra);
 * ``dafgen.simulate``: the independent time-domain cross-check of Eq. (1) (a function; its
-  module is :mod:`dafgen.simulation`).
+  module is :mod:`dafgen.vehicle.simulation`).
 
 Nothing here imports sympy or :mod:`dafgen.codegen` unless ``xi`` is asked for.
 """
@@ -34,27 +34,27 @@ def __getattr__(name):
 
         return getattr(library, name)
     if name == "Vehicle":
-        from dafgen.vehicle import Vehicle
+        from dafgen.vehicle.vehicle import Vehicle
 
         return Vehicle
     if name == "simulate":
-        from dafgen.simulation import simulate
+        from dafgen.vehicle.simulation import simulate
 
         return simulate
-    if name == "screen":  # survey screening (issue 12); module dafgen.screening
-        from dafgen.screening import screen
+    if name == "screen":  # survey screening (issue 12); module dafgen.screening.run
+        from dafgen.screening.run import screen
 
         return screen
     if name == "Profile":
-        from dafgen.profile import Profile
+        from dafgen.road.profile import Profile
 
         return Profile
     if name in ("Road", "traverse"):
-        from dafgen import road
+        from dafgen.road import road
 
         return getattr(road, name)
     if name == "models":
         import importlib
 
-        return importlib.import_module("dafgen.models")
+        return importlib.import_module("dafgen.vehicle.models")
     raise AttributeError(f"module 'dafgen' has no attribute {name!r}")

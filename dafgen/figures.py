@@ -1,7 +1,7 @@
 """Helpers for the paper's figures (Section 7): normalized SDOF curves, undamped amplitudes.
 
 Used by the notebooks in ``notebooks/``; everything here is built on the public API
-(:func:`dafgen.models.sdof`, :meth:`dafgen.Vehicle.pothole`, the generated ``phi``).
+(:func:`dafgen.vehicle.models.sdof`, :meth:`dafgen.Vehicle.pothole`, the generated ``phi``).
 
 Conventions. The paper plots Figs. 3–5 and 8–11 against its |γ| = f0·b/v, in its [0, 2π]
 convention γ = λb/(2πv) (Eq. A.1) at |λ| = 2π f0. The library's Φ is on [0, 1], γ = λb/v
@@ -53,11 +53,11 @@ def sdof_curves(shape, gamma_abs, zeta, f0=1.0, k=1.0):
     k : float
         Spring stiffness [N/m]; forces are divided by k·a, so the curves do not depend on it.
 
-    The oscillator is :func:`dafgen.models.sdof`; the pothole has depth a = 1 cm at 10 m/s and
-    width b = x·v/f0 [m] (x = f0·b/v). Both choices cancel in the normalization.
+    The oscillator is :func:`~dafgen.vehicle.models.sdof`; the pothole has depth a = 1 cm at
+    10 m/s and width b = x·v/f0 [m] (x = f0·b/v). Both choices cancel in the normalization.
     """
-    from dafgen import models
-    from dafgen.response import resolve_shape
+    from dafgen.vehicle import models
+    from dafgen.vehicle.response import resolve_shape
 
     g = np.asarray(gamma_abs, dtype=float)
     if np.any(~np.isfinite(g)) or np.any(g <= 0):
@@ -90,7 +90,7 @@ def undamped_amplitudes(vehicle, shape, depth, width, speed):
     """
     import scipy.linalg
 
-    from dafgen.response import resolve_shape
+    from dafgen.vehicle.response import resolve_shape
 
     mats = vehicle.matrices
     if mats is None:

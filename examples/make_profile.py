@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dafgen.profile import Profile
+from dafgen.road.profile import Profile
 
 SEED = 20261214
 SPACING = 0.025  # m

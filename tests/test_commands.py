@@ -17,7 +17,7 @@ import pytest
 from dafgen import models
 from dafgen.cli import main
 from dafgen.cli import vehicle_commands as commands
-from dafgen.simulation import simulate
+from dafgen.vehicle.simulation import simulate
 
 
 def run(capsys, *argv):

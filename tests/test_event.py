@@ -10,8 +10,8 @@ import pytest
 
 from dafgen import models
 from dafgen.library import daf as event_module
-from dafgen.simulation import simulate
-from dafgen.vehicle import Vehicle
+from dafgen.vehicle.simulation import simulate
+from dafgen.vehicle.vehicle import Vehicle
 
 
 def _tandem(L=3.0):

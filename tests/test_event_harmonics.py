@@ -1,4 +1,4 @@
-"""Signed extremes of decaying harmonic sums (dafgen.harmonics) against dense sampling."""
+"""Signed extremes of decaying harmonic sums (dafgen.vehicle.harmonics) against dense sampling."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dafgen import models
-from dafgen.harmonics import signed_extremes
+from dafgen.vehicle.harmonics import signed_extremes
 
 
 def _dense(c, lam, off, t_max, n=400_001):

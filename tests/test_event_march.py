@@ -1,9 +1,9 @@
-"""The marched partial DAF of the whole-event sampling pass (dafgen.event._phi_march,
+"""The marched partial DAF of the whole-event sampling pass (dafgen.vehicle.event._phi_march,
 _phi_near) against phi_partial at every sample, against mpmath quadrature of
 Φ(γ, s) = γ ∫₀^s e^{γ(s−ξ)} r̃(ξ) dξ, and the engine's extremes with the march against the
 same engine evaluating phi_partial at every sample (the previous path).
 
-Conventions as in dafgen.event: SI units, F positive when the tire unloads, t from the first
+Conventions as in dafgen.vehicle.event: SI units, F positive when the tire unloads, t from the first
 contact's entry.
 """
 
@@ -13,9 +13,9 @@ import mpmath
 import numpy as np
 import pytest
 
-import dafgen.event as ev
+import dafgen.vehicle.event as ev
 from dafgen import daf, models
-from dafgen.event import WholeEvent, _phi_march, _phi_near
+from dafgen.vehicle.event import WholeEvent, _phi_march, _phi_near
 
 MARCHED = ["cosine", "half_sine", "triangle", "trapezoid", "gaussian", "poly2", "poly4", "sin4"]
 LAM = np.array([-0.0358 + 15.28j, -6.76 + 98.8j, -30.0 + 300.0j, -1e-3 + 2.0j, -50.0 + 0.0j,

@@ -4,7 +4,7 @@ known in closed form; the shared Φ evaluation of the axles (one phi_partial cal
 of equal s, carried by ∂Φ/∂s = γ(Φ + r̃)) against mpmath quadrature of Φ(γ, s); the derivative
 dF/dt the search uses against central differences of the force at raised resolution.
 
-Conventions as in dafgen.event: SI units, F positive when the tire unloads, t from the first
+Conventions as in dafgen.vehicle.event: SI units, F positive when the tire unloads, t from the first
 contact's entry.
 """
 
@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dafgen import daf, models
-from dafgen.event import _hermite_max, _phi_shared
+from dafgen.vehicle.event import _hermite_max, _phi_shared
 
 
 @settings(max_examples=200, deadline=None)
@@ -105,8 +105,8 @@ def test_pruned_profile_search_against_dense_force(vname, n, speeds, footprint):
     end value are skipped (``_can_beat``); the extremes must still match dense sampling of
     force(t) (20 per smallest segment duration, both one-sided limits at every node), and
     most segments must actually be skipped."""
-    from dafgen.profile import Profile
-    from dafgen.road import traverse
+    from dafgen.road.profile import Profile
+    from dafgen.road.road import traverse
 
     veh = getattr(models, vname)()
     rng = np.random.default_rng(11 + n)
@@ -114,7 +114,7 @@ def test_pruned_profile_search_against_dense_force(vname, n, speeds, footprint):
     z = np.cumsum(rng.normal(0.0, 1e-3, n))
     z[n // 2:n // 2 + 8] -= 0.03  # a pothole in the rough road
     prof = Profile.from_samples(x, z)
-    try:  # the general engine (roads of profiles only may take dafgen.profile_event)
+    try:  # the general engine (roads of profiles only may take dafgen.road.profile_event)
         res = traverse(veh, prof, np.array(speeds), footprint=footprint, engine="general")
     except TypeError:
         res = traverse(veh, prof, np.array(speeds), footprint=footprint)

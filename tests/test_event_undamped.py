@@ -1,5 +1,5 @@
 """Whole-event extremes with undamped modes (Re λ = 0), and the floors of
-dafgen.harmonics.signed_extremes, against dense sampling and independent DOP853 integration.
+dafgen.vehicle.harmonics.signed_extremes, against dense sampling and independent DOP853 integration.
 
 Conventions: SI units; F is the paper's Eq. (2) dynamic contact force, positive when the
 tire unloads; ``force(t)`` / event times from the first contact's entry, τ of the harmonic
@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dafgen import models
-from dafgen.harmonics import signed_extremes
-from dafgen.response import _signed_extremes_any
-from dafgen.simulation import simulate
+from dafgen.vehicle.harmonics import signed_extremes
+from dafgen.vehicle.response import _signed_extremes_any
+from dafgen.vehicle.simulation import simulate
 
 
 def _dense(c, lam, off, t_max, n):

@@ -1,4 +1,4 @@
-"""Tire footprint on library shapes (issue 10 item 4): dafgen.footprint.MovingAverage.
+"""Tire footprint on library shapes (issue 10 item 4): dafgen.road.footprint.MovingAverage.
 
 References that share no code with the module under test: the moving average and its Φ by
 mpmath quadrature (nested, 20 digits) of the generated shape() (itself checked against the
@@ -17,10 +17,10 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from dafgen import models
-from dafgen.footprint import MovingAverage
 from dafgen.library import daf
-from dafgen.road import Road, traverse
-from dafgen.simulation import simulate
+from dafgen.road.footprint import MovingAverage
+from dafgen.road.road import Road, traverse
+from dafgen.vehicle.simulation import simulate
 
 EPS = np.finfo(float).eps
 SHAPES = ["cosine", "half_sine", "trapezoid", "triangle", "sin4", "poly4", "gaussian",

@@ -18,9 +18,9 @@ def _modules_after(code):
 
 def test_forces_need_neither_sympy_nor_codegen():
     loaded = _modules_after(
-        "import dafgen.vehicle; from dafgen import models; "
+        "import dafgen.vehicle.vehicle; from dafgen import models; "
         "r = models.half_car().pothole('cosine', 0.01, 0.5, 10.0); r.total_peak")
-    assert "dafgen.vehicle" in loaded and "generated.cosine" in loaded
+    assert "dafgen.vehicle.vehicle" in loaded and "generated.cosine" in loaded
     assert "sympy" not in loaded and "mpmath" not in loaded
     assert not any(m.startswith("dafgen.codegen") for m in loaded)
 

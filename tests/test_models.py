@@ -1,11 +1,11 @@
-"""Tests of dafgen.models: the paper's quarter-car numbers, half-car, Golden Car, SDOF."""
+"""Tests of dafgen.vehicle.models: the paper's quarter-car numbers, half-car, Golden Car, SDOF."""
 
 import numpy as np
 import pytest
 import scipy.linalg
 
 from dafgen import models
-from dafgen.vehicle import Vehicle
+from dafgen.vehicle.vehicle import Vehicle
 
 
 def test_quarter_car_reproduces_paper_section_7_2():

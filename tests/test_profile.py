@@ -5,7 +5,7 @@ integrated exactly, segment by segment, through the antiderivative of e^{γ(s−
 mpmath at 50+ digits (no φ-functions, no recursion); that reference is itself checked
 against mpmath tanh-sinh quadrature. The accuracy bar is stated relative to
 A(γ, s) = Σ_k |T_k(γ)|·|e^{γ(s−ξ_{k+1})}|, the sum of the absolute segment contributions
-(module docstring of dafgen.profile).
+(module docstring of dafgen.road.profile).
 """
 
 import math
@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dafgen import daf
-from dafgen.profile import Profile, phi1_phi2
+from dafgen.road.profile import Profile, phi1_phi2
 
 EPS = np.finfo(float).eps
 

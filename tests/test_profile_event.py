@@ -1,5 +1,5 @@
-"""The profile-only engine (dafgen.profile_event.ProfileEvent) against the general whole-event
-engine (dafgen.event.WholeEvent, itself verified against DOP853 integration in
+"""The profile-only engine (dafgen.road.profile_event.ProfileEvent) against the general whole-event
+engine (dafgen.vehicle.event.WholeEvent, itself verified against DOP853 integration in
 tests/test_event.py and tests/test_road.py) and against dense sampling of an independent
 time integration of Eq. (1).
 
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from dafgen import models
-from dafgen.profile import Profile
-from dafgen.road import Road, traverse
+from dafgen.road.profile import Profile
+from dafgen.road.road import Road, traverse
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_road import AveragedLinear, _solve_piecewise, profile_parts  # noqa: E402

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dafgen import daf
-from dafgen.profile import Profile
+from dafgen.road.profile import Profile
 
 sys.path.insert(0, str(Path(__file__).parent))  # event_standin
 
@@ -92,7 +92,7 @@ def test_compare_forces_of_the_fit():
 def test_scan_of_a_step_shape_is_the_least_squares_fit(baseline):
     """For a shape that ends at another level the scan counts u = END_LEVEL on every sample
     after the feature: its residual sum of squares equals a direct lstsq at each start."""
-    from dafgen.profile_fit import _scan
+    from dafgen.road.fit import _scan
 
     rng = np.random.default_rng(2)
     x = np.sort(rng.uniform(0.0, 10.0, 400))

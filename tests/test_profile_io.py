@@ -1,4 +1,4 @@
-"""Profile files: CSV and ERD readers and writers (dafgen.profile_io)."""
+"""Profile files: CSV and ERD readers and writers (dafgen.road.io)."""
 
 import os
 from pathlib import Path
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dafgen.profile import Profile
+from dafgen.road.profile import Profile
 
 LTPP_LIKE = """ERDFILEV2.00
       3,      5,     -1,      1,      5,       0.0250,     -1,

@@ -1,10 +1,10 @@
-"""Tests of dafgen.response: harmonic peaks, total peaks, array conventions, bad input."""
+"""Tests of dafgen.vehicle.response: harmonic peaks, total peaks, array conventions, bad input."""
 
 import numpy as np
 import pytest
 
 from dafgen import models
-from dafgen.response import harmonic_peak, total_peak
+from dafgen.vehicle.response import harmonic_peak, total_peak
 
 
 class LocalCosine:
@@ -214,7 +214,7 @@ def test_factored_harmonic_peak_against_dense_sampling_and_the_direct_formula():
     response._harmonic_peak_factored) against dense sampling of |Re(c e^{λt})| over t ≥ 0
     (independent of both formulas; the first extreme is within one period) and against the
     per-harmonic closed form (_harmonic_peak_modes), including c = 0 and both wraps."""
-    from dafgen.response import _harmonic_peak_factored, _harmonic_peak_modes
+    from dafgen.vehicle.response import _harmonic_peak_factored, _harmonic_peak_modes
 
     rng = np.random.default_rng(11)
     lam = np.array([-0.3 + 12.0j, -0.04 + 17.0j, -6.5 + 97.0j, -30.0 + 80.0j])
@@ -239,7 +239,7 @@ def test_factored_harmonic_peak_against_dense_sampling_and_the_direct_formula():
 def test_factored_peaks_with_a_mode_no_contact_sees():
     """The factored per-harmonic peak (c_o = G[o,k]/G[r,k]·c_r) when one mode has G = 0 at
     every contact: zero peaks there, and the same as the direct closed form elsewhere."""
-    from dafgen.response import _harmonic_peak_factored, harmonic_peak
+    from dafgen.vehicle.response import _harmonic_peak_factored, harmonic_peak
 
     rng = np.random.default_rng(0)
     lam = np.array([-0.5 + 10j, -1.0 + 30j, -2.0 + 50j])
@@ -257,7 +257,7 @@ def test_whole_event_search_in_two_processes_equals_one():
     """vehicle.pothole(..., workers=2): the whole-event search of many cases in two real
     processes (cases dealt out in turn) gives this process's results to rounding."""
     from dafgen import models
-    from dafgen.response import MIN_CASES_PER_WORKER
+    from dafgen.vehicle.response import MIN_CASES_PER_WORKER
 
     veh = models.half_car(c_t=(2e3, 3e3))
     w = np.linspace(0.05, 2.0, 80)[:, None]
@@ -275,7 +275,7 @@ def test_whole_event_search_in_two_processes_equals_one():
 
 
 def dafgen_road():
-    from dafgen.road import Road
+    from dafgen.road.road import Road
 
     return Road([(0.0, "cosine", 0.01, 0.5)])
 
@@ -298,8 +298,8 @@ def test_road_search_in_two_processes_equals_one():
     """traverse(..., workers=2) over many speeds (road march and profile march) equals one
     process to rounding."""
     from dafgen import models
-    from dafgen.profile import Profile
-    from dafgen.road import Road
+    from dafgen.road.profile import Profile
+    from dafgen.road.road import Road
 
     veh = models.half_car()
     speeds = np.linspace(5.0, 35.0, 4200)

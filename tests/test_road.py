@@ -1,4 +1,4 @@
-"""Roads and traverses (dafgen.road) against independent time integration of Eq. (1).
+"""Roads and traverses (dafgen.road.road) against independent time integration of Eq. (1).
 
 The reference integrates M z̈ + C ż + K z = Sᵀ(K_int r + C_int ṙ) (K = K̄ + SᵀK_int S, …)
 with scipy's DOP853 at rtol 1e-12 from rest, restarting at every time a contact crosses a
@@ -16,8 +16,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from dafgen import models
-from dafgen.profile import Profile
-from dafgen.road import Road, traverse
+from dafgen.road.profile import Profile
+from dafgen.road.road import Road, traverse
 
 sys.path.insert(0, str(Path(__file__).parent))
 from event_standin import event_module  # noqa: E402  (library module, or its stand-in)

@@ -1,8 +1,8 @@
-"""The road march (dafgen.road_event.RoadEvent: a road of library features at many speeds)
-against the general whole-event engine (dafgen.event.WholeEvent, ``engine="general"``) on
+"""The road march (dafgen.road.road_event.RoadEvent: a road of library features at many speeds)
+against the general whole-event engine (dafgen.vehicle.event.WholeEvent, ``engine="general"``) on
 random roads and vehicles, and against independent time integration of Eq. (1).
 
-Conventions as in dafgen.road: SI units, F (Eq. 2) positive when the tire unloads, loads =
+Conventions as in dafgen.road.road: SI units, F (Eq. 2) positive when the tire unloads, loads =
 static_load − F, t = 0 when the first contact is at road position 0.
 """
 
@@ -14,9 +14,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import dafgen.road_event as re_mod
+import dafgen.road.road_event as re_mod
 from dafgen import models
-from dafgen.road import Road, traverse
+from dafgen.road.road import Road, traverse
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_road import _solve_piecewise  # noqa: E402  (the independent DOP853 reference)

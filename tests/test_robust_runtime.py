@@ -13,10 +13,10 @@ import pytest
 import dafgen
 from dafgen import models
 from dafgen.cli import main
-from dafgen.profile import Profile
-from dafgen.road import Road
-from dafgen.simulation import simulate
-from dafgen.vehicle import Vehicle
+from dafgen.road.profile import Profile
+from dafgen.road.road import Road
+from dafgen.vehicle.simulation import simulate
+from dafgen.vehicle.vehicle import Vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 PROFILE = ROOT / "examples" / "profiles" / "pothole_iso_ab.csv"
@@ -196,9 +196,9 @@ def test_forces_profile_and_road_match_the_api(capsys, source, footprint):
 
 
 def test_forces_road_footprint_with_library_shapes(capsys):
-    """A footprint over a road of library shapes (issue 10 item 4, dafgen.footprint): the
+    """A footprint over a road of library shapes (issue 10 item 4, dafgen.road.footprint): the
     CLI gives the same event peaks as the API, and a 0.25 m footprint lowers them."""
-    from dafgen.road import Road, traverse
+    from dafgen.road.road import Road, traverse
 
     code, out, err = run(capsys, "forces", "--vehicle", "half-car", "--road", ROAD, "--speed",
                          "15", "--footprint", "0.25", "--json")
@@ -412,7 +412,7 @@ def test_vehicles_lists_builtins(capsys):
 @pytest.mark.parametrize("name", ["quarter-car", "half-car", "sdof", "golden-car",
                                   str(ROOT / "examples" / "fleet" / "artic_5axle.toml")])
 def test_vehicles_toml_round_trip(capsys, tmp_path, name):
-    from dafgen.cli.vehicle_file import load_vehicle
+    from dafgen.vehicle.files import load_vehicle
 
     out_toml = tmp_path / "v.toml"
     code, out, err = run(capsys, "vehicles", name, "--toml", out_toml)
@@ -451,7 +451,7 @@ def test_vehicles_bad_input(capsys, argv, needle):
 def test_three_axle_example_runs_and_verifies(capsys):
     """examples/truck_3axle_tandem.toml: dafgen forces runs it; dafgen verify (direct time
     integration) agrees; static loads add up to the total weight (independent: Σm·g)."""
-    from dafgen.cli.vehicle_file import load_vehicle
+    from dafgen.vehicle.files import load_vehicle
 
     truck = ROOT / "examples" / "truck_3axle_tandem.toml"
     v, _ = load_vehicle(truck)
@@ -505,7 +505,7 @@ def test_undamped_several_contacts_whole_event_against_time_integration():
     refused). The passage peak is attained, so it matches dense sampling of an independent
     DOP853 integration of Eq. (1) over the passage; the event peak (a sup over t ≥ 0 of a
     sum that never decays) is at least every sampled |F|."""
-    from dafgen.simulation import simulate
+    from dafgen.vehicle.simulation import simulate
 
     hc = models.half_car(c_s=(0.0, 0.0))
     r = hc.pothole("cosine", 0.01, 0.5, 10.0)

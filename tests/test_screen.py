@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dafgen.screening import (
+from dafgen.screening.run import (
     FleetError,
     SurveyError,
     load_fleet,
@@ -442,7 +442,7 @@ def test_command_bad_input_exit_2_nothing_written(tmp_path, small_survey, small_
 
 def test_failure_midway_leaves_no_output(tmp_path, small_survey, small_fleet, monkeypatch):
     """A crash after the first chunk: no output file, no temporary file left behind."""
-    import dafgen.screening as scr
+    import dafgen.screening.run as scr
 
     calls = {"n": 0}
     real = scr.screen_chunk
@@ -471,7 +471,7 @@ def test_existing_output_is_replaced_whole(tmp_path, small_survey, small_fleet):
 def test_chunks_are_bounded(tmp_path, small_fleet, monkeypatch):
     """Memory bound: the screening never sees more than chunk_rows survey rows at once (so
     never more than chunk_rows × vehicles × speeds cases)."""
-    import dafgen.screening as scr
+    import dafgen.screening.run as scr
 
     sizes = []
     real = scr.screen_chunk
@@ -490,9 +490,9 @@ def test_chunks_are_bounded(tmp_path, small_fleet, monkeypatch):
 
 def test_dafgen_screen_is_exported_and_import_stays_light():
     import dafgen
-    import dafgen.screening
+    import dafgen.screening.run
 
-    assert dafgen.screen is dafgen.screening.screen
+    assert dafgen.screen is dafgen.screening.run.screen
     code = "import dafgen, sys; print('pandas' in sys.modules, 'dask' in sys.modules)"
     import subprocess
 
@@ -502,11 +502,11 @@ def test_dafgen_screen_is_exported_and_import_stays_light():
 
 def test_profile_file_rows_equal_traverse(tmp_path):
     """A shape cell naming a measured profile file: the row's cases are
-    dafgen.road.traverse(vehicle, profile, speeds) exactly; a missing file is a row error."""
+    dafgen.road.road.traverse(vehicle, profile, speeds) exactly; a missing file is a row error."""
     import shutil
 
-    from dafgen.profile import Profile
-    from dafgen.road import traverse
+    from dafgen.road.profile import Profile
+    from dafgen.road.road import traverse
 
     shutil.copy(ROOT / "examples" / "profiles" / "pothole_iso_ab.csv", tmp_path / "p.csv")
     survey = write(tmp_path / "s.csv", "id,depth_mm,width_mm,shape,speed_limit_kmh\n"
@@ -527,9 +527,9 @@ def test_profile_file_rows_equal_traverse(tmp_path):
 
 def test_cross_chunk_cache_gives_the_same_rows(tmp_path, small_fleet, monkeypatch):
     """The optional cross-chunk cache of unit-depth extremes (off by default, see
-    dafgen.screening.CROSS_CHUNK): with it on, rows split over chunks of 2 (so later chunks
+    dafgen.screening.run.CROSS_CHUNK): with it on, rows split over chunks of 2 (so later chunks
     reuse earlier pairs) equal the uncached screening to RTOL_API, and pairs were reused."""
-    import dafgen.screening as scr
+    import dafgen.screening.run as scr
 
     fleet = load_fleet(small_fleet)
     survey = write(tmp_path / "rep.csv", REPEATED_SURVEY)

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dafgen.screening import screen
+from dafgen.screening.run import screen
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from dafgen import models
-from dafgen.simulation import simulate
-from dafgen.vehicle import Vehicle
+from dafgen.vehicle.simulation import simulate
+from dafgen.vehicle.vehicle import Vehicle
 
 
 def _shape(name):

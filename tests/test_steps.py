@@ -22,7 +22,7 @@ from dafgen import models
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.validate import validate
 from dafgen.library import daf
-from dafgen.road import Road, traverse
+from dafgen.road.road import Road, traverse
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_road import CosinePothole, _solve_piecewise  # noqa: E402

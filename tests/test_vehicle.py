@@ -1,11 +1,11 @@
-"""Tests of dafgen.vehicle: modal data, normalisation, ordering, special cases, I/O, errors."""
+"""Tests of dafgen.vehicle.vehicle:modal data, normalisation, ordering, I/O, errors."""
 
 import numpy as np
 import pytest
 import scipy.linalg
 
 from dafgen import models
-from dafgen.vehicle import Vehicle
+from dafgen.vehicle.vehicle import Vehicle
 
 
 class Cos:

@@ -1,10 +1,10 @@
-"""TOML vehicle files and built-in vehicle names (dafgen.cli.vehicle_file)."""
+"""TOML vehicle files and built-in vehicle names (dafgen.vehicle.files)."""
 
 import numpy as np
 import pytest
 
 from dafgen import models
-from dafgen.cli.vehicle_file import BUILTINS, VehicleFileError, load_vehicle
+from dafgen.vehicle.files import BUILTINS, VehicleFileError, load_vehicle
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
 

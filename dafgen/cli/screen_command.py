@@ -1,5 +1,5 @@
 """``dafgen screen SURVEY --fleet FLEET.toml --out RESULT.parquet``: rank a pothole survey by
-the dynamic wheel loads a traffic fleet puts on the road (:mod:`dafgen.screening`).
+the dynamic wheel loads a traffic fleet puts on the road (:mod:`dafgen.screening.run`).
 
 Writes RESULT.parquet (one row per irregularity: the survey's columns, worst load ratio with
 its vehicle and speed, lift-off flag, traffic-weighted damage, rank, error), RESULT.cases.parquet
@@ -95,8 +95,8 @@ def register(sub):
 
 
 def run(args):
-    from dafgen.cli.vehicle_file import VehicleFileError
-    from dafgen.screening import FleetError, SurveyError, screen_to_files
+    from dafgen.screening.run import FleetError, SurveyError, screen_to_files
+    from dafgen.vehicle.files import VehicleFileError
 
     out = Path(args.out)
     if out.suffix.lower() != ".parquet":

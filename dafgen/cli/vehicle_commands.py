@@ -12,7 +12,7 @@ Sign convention: F is the paper's Eq. (2) dynamic contact force, positive when t
 unloads; the wheel load is static_load − F (positive pressing on the road). Two time
 origins: "t" from the first contact's entry (whole event) and "after T_p" from the last exit.
 
-Vehicles: a built-in name or a TOML file (:mod:`dafgen.cli.vehicle_file`). Shapes: a library name,
+Vehicles: a built-in name or a TOML file (:mod:`dafgen.vehicle.files`). Shapes: a library name,
 or a shape in a package made by ``dafgen generate --out DIR`` (``--package DIR``).
 Units: SI (depth, width m; speed m/s; time s; frequency Hz; force N; phase rad).
 Exit status: 0 success, 1 ``verify`` disagreement above the tolerance, 2 bad input.
@@ -180,8 +180,8 @@ class _BadInput(Exception):
 
 def _setup(args):
     """(vehicle, vehicle label, shape module); _BadInput with a clear message otherwise."""
-    from dafgen.cli.vehicle_file import load_vehicle
     from dafgen.library import daf
+    from dafgen.vehicle.files import load_vehicle
 
     try:
         vehicle, label = load_vehicle(args.vehicle)
@@ -270,9 +270,9 @@ def _forces(args):
 
 def _forces_road(args):
     """``forces --profile FILE`` / ``--road FILE.toml``: the traverse of a real road."""
-    from dafgen.cli.vehicle_file import load_vehicle
-    from dafgen.profile import Profile
-    from dafgen.road import Road
+    from dafgen.road.profile import Profile
+    from dafgen.road.road import Road
+    from dafgen.vehicle.files import load_vehicle
 
     vehicle, label = load_vehicle(args.vehicle)
     if args.profile is None and args.road is None:  # a library pothole with --footprint
@@ -346,7 +346,7 @@ def _write_history(args, vehicle, res, source):
         return
     import os
 
-    from dafgen.profile import atomic_write_text
+    from dafgen.road.profile import atomic_write_text
 
     folder = os.path.dirname(os.path.abspath(args.history))
     if not os.path.isdir(folder):
@@ -400,7 +400,7 @@ def _forces_body(args, vehicle, label, shape):
 
 def _event_error(shape):
     """None if the shape module supports whole-event forces, else the reason (one line)."""
-    from dafgen.event import check_event_shape
+    from dafgen.vehicle.event import check_event_shape
 
     try:
         check_event_shape(shape)
@@ -689,7 +689,7 @@ def map_bytes(n_points, m, p, quantity, csv=False):
 
 
 def _check_map_memory(args):
-    from dafgen.cli.vehicle_file import load_vehicle
+    from dafgen.vehicle.files import load_vehicle
 
     try:
         vehicle, _ = load_vehicle(args.vehicle)
@@ -714,10 +714,10 @@ _EVENT_CHUNK_POINTS = 2000  # grid points per chunk for the whole-event quantiti
 
 def _event_rows(W, workers):
     """Speed rows per chunk of a W-wide whole-event map: _EVENT_CHUNK_POINTS points in one
-    process, workers × dafgen.response.TASK_CASES with several (one task per process)."""
+    process, workers × dafgen.vehicle.response.TASK_CASES with several (one task per process)."""
     chunk = _EVENT_CHUNK_POINTS
     if workers is not None and workers > 1:
-        from dafgen.response import TASK_CASES
+        from dafgen.vehicle.response import TASK_CASES
 
         chunk = workers * TASK_CASES
     return max(1, chunk // W)
@@ -725,7 +725,7 @@ def _event_rows(W, workers):
 
 def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, workers=None):
     """One whole-event quantity over widths × speeds (``workers``: processes for the
-    search, in chunks of workers × dafgen.response.TASK_CASES points).
+    search, in chunks of workers × dafgen.vehicle.response.TASK_CASES points).
 
     ``quantity``: "event-peak", "passage-peak", "after-peak" (|F| peaks [N]) or
     "load-ratio" (max_load / static_load). Returns (values (S, W, m), lift_off (S, W, m)
@@ -876,7 +876,7 @@ def _csv_header(args, what):
 
 
 def _map_csv_harmonics(args, amp, peak, tot):
-    from dafgen.profile import atomic_write_text
+    from dafgen.road.profile import atomic_write_text
 
     S, W, m, p = amp.shape
     rows = _csv_header(args, "per harmonic: amplitude and peak of |F| after T_p; mode "
@@ -895,7 +895,7 @@ def _map_csv_harmonics(args, amp, peak, tot):
 
 
 def _map_csv_event(args, vals, lift):
-    from dafgen.profile import atomic_write_text
+    from dafgen.road.profile import atomic_write_text
 
     S, W, m = vals.shape
     col = args.quantity.replace("-", "_") + ("" if args.quantity == "load-ratio" else "_n")
@@ -924,7 +924,7 @@ def _verify(args):
 
 
 def _verify_body(args, vehicle, label, shape):
-    from dafgen.simulation import simulate
+    from dafgen.vehicle.simulation import simulate
 
     if vehicle.matrices is None:
         print("error: --vehicle: verify needs a vehicle with matrices", file=sys.stderr)
@@ -968,7 +968,7 @@ def _verify_body(args, vehicle, label, shape):
 
 def _verify_after_only(args, vehicle, label, shape, res, t_after, reason):
     """The after-T_p comparison, for a shape module without whole-event support."""
-    from dafgen.simulation import simulate
+    from dafgen.vehicle.simulation import simulate
 
     sim = simulate(vehicle, shape, args.depth, args.width, args.speed, t_after=t_after,
                    n_points=4001)

@@ -43,7 +43,7 @@ def _matrix(rows):
 
 
 def vehicle_toml(vehicle, name, comments=()):
-    """The TOML text of a matrix vehicle file for ``vehicle`` (dafgen.cli.vehicle_file)."""
+    """The TOML text of a matrix vehicle file for ``vehicle`` (dafgen.vehicle.files)."""
     mats = vehicle.matrices
     if mats is None:
         raise ValueError("this vehicle has no matrices (built from modal data): it cannot be "
@@ -66,7 +66,7 @@ def vehicle_toml(vehicle, name, comments=()):
 
 
 def _vehicles(args):
-    from dafgen.cli.vehicle_file import BUILTINS, load_vehicle
+    from dafgen.vehicle.files import BUILTINS, load_vehicle
 
     if args.name is None:
         if args.toml is not None:
@@ -94,7 +94,7 @@ def _vehicles(args):
         return 2
     print(_describe(vehicle, label, args.name))
     if args.toml is not None:
-        from dafgen.profile import atomic_write_text
+        from dafgen.road.profile import atomic_write_text
 
         atomic_write_text(args.toml, text)
         print(f"wrote {args.toml}")
@@ -102,7 +102,7 @@ def _vehicles(args):
 
 
 def _describe(vehicle, label, name):
-    from dafgen.cli.vehicle_file import SDOF_DEFAULTS, _families
+    from dafgen.vehicle.files import SDOF_DEFAULTS, _families
 
     np.set_printoptions(linewidth=100)
     out = [f"vehicle  {label}", "units    SI: kg, N/m, N·s/m, m, Hz; loads N (positive "

@@ -19,6 +19,6 @@ Stages, in data-flow order (each a module of this package):
    in ``__init__``), and ``--check``; ``limits`` holds the parse bounds and the per-stage
    time limits.
 
-The runtime (``dafgen.vehicle`` and friends) never imports this package: the generated
+The runtime (``dafgen.vehicle.vehicle`` and friends) never imports this package: the generated
 modules need numpy only. ``symbols`` holds ξ and γ (sympy).
 """

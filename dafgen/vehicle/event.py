@@ -8,7 +8,7 @@ The derivation is in ``docs/whole_event.md``. Conventions (SI units throughout):
 * Times t [s] are measured from the moment the first contact is at road position x = 0,
   the start of a pothole placed at x0 = 0 (for ``vehicle.pothole`` this is the moment the
   first contact enters the pothole). The after-T_p harmonics of
-  :class:`dafgen.response.PotholeResponse` use t − T_p instead.
+  :class:`dafgen.vehicle.response.PotholeResponse` use t − T_p instead.
 
 A road is a list of *features* (start x0 [m], scale a [m], width b [m], shape module with
 ``phi``, ``phi_partial``, ``shape``, ``slope``, ``BREAKPOINTS``, ``END_LEVEL``): road
@@ -46,7 +46,7 @@ first bounded from its two end values by the chord bound with a rigorous |F″| 
 linear pieces Σ_k |G_ok||q_k″(t_a)|, since q‴ = λq″ there), and only segments that can
 beat the best end value are sampled densely (:meth:`WholeEvent._can_beat`). Stretches with
 no contact on a feature (between passages; after the last exit) are sums of harmonics,
-searched by :func:`dafgen.harmonics.signed_extremes` after the on-feature segments, with
+searched by :func:`dafgen.vehicle.harmonics.signed_extremes` after the on-feature segments, with
 their extremes as floors (only a better value has to be found).
 """
 
@@ -163,7 +163,7 @@ class WholeEvent:
             # replace one phi_partial value per sample and mode): generated modules (the
             # one-expression shape, EXPRESSION), not a profile (its own cheap Φ), not a
             # shape whose slope is unbounded at a breakpoint (√ at the ends of the circular
-            # arc), not a derived module such as a moving average (dafgen.footprint: every
+            # arc), not a derived module such as a moving average (dafgen.road.footprint: every
             # shape value is itself a quadrature, 16 µs). A module may say EVENT_MARCH =
             # True/False itself.
             march = getattr(mod, "EVENT_MARCH", None)
@@ -649,7 +649,7 @@ class WholeEvent:
 
     def _free_segments(self, case, ta, L, out):
         """Window extremes on stretches with no contact on a feature (harmonic form)."""
-        from dafgen.harmonics import signed_extremes
+        from dafgen.vehicle.harmonics import signed_extremes
 
         c, off = self.after_terms(case, ta)
         n, m, p = c.shape
@@ -814,8 +814,8 @@ def _snap(s, lo, hi):
 
 def _re_matmul(q, Gs):
     """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, row by row
-    (dafgen.harmonics.rows_matmul: einsum, no BLAS)."""
-    from dafgen.harmonics import rows_matmul
+    (dafgen.vehicle.harmonics.rows_matmul: einsum, no BLAS)."""
+    from dafgen.vehicle.harmonics import rows_matmul
 
     return rows_matmul(np.ascontiguousarray(q, dtype=complex).view(float), Gs)
 

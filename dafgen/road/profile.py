@@ -326,26 +326,26 @@ class Profile:
 
     @classmethod
     def read(cls, path, *, units=None, channel=None, format=None):
-        """Read a profile file: CSV (two columns x, z) or ERD text; see :mod:`dafgen.profile_io`.
+        """Read a profile file: CSV (two columns x, z) or ERD text; see :mod:`dafgen.road.io`.
 
         ``units``: "m", "mm", "cm", "km", "in", "ft", or a pair (x units, z units); it must
         agree with units stated in the file's header (else ValueError). ``channel``: which
         ERD channel (1-based, default 1). ``format``: "csv" or "erd" (default: ERD if the
         first line starts with ERDFILEV2, else CSV).
         """
-        from dafgen.profile_io import read_profile
+        from dafgen.road.io import read_profile
 
         return read_profile(path, units=units, channel=channel, format=format)
 
     def write_csv(self, path, *, header_lines=(), units="m", digits=None):
         """Write ``x, z`` columns [``units``] with ``# `` comment lines first (atomic write)."""
-        from dafgen.profile_io import write_csv
+        from dafgen.road.io import write_csv
 
         write_csv(path, self, header_lines=header_lines, units=units, digits=digits)
 
     def write_erd(self, path, *, title="", units="mm", comments=(), digits=None):
         """Write a one-channel ERD text file (equal spacing required; atomic write)."""
-        from dafgen.profile_io import write_erd
+        from dafgen.road.io import write_erd
 
         write_erd(path, self, title=title, units=units, comments=comments, digits=digits)
 
@@ -397,7 +397,7 @@ class Profile:
         """The library shape r = −depth·r̃((x − start)/width) sampled at ``samples`` equally
         spaced points (a piecewise-linear approximation: its Φ differs from the shape's by
         the interpolation error, O(h²); forces during the passage by O(h))."""
-        from dafgen.response import resolve_shape
+        from dafgen.vehicle.response import resolve_shape
 
         mod = resolve_shape(shape, need=("shape",))
         n = int(samples)
@@ -733,9 +733,9 @@ class Profile:
     def fit(self, shapes=None, **options):
         """Best library shape (depth, width, start) by least squares.
 
-        See :func:`dafgen.profile_fit.fit_profile` for the options and the result.
+        See :func:`dafgen.road.fit.fit_profile` for the options and the result.
         """
-        from dafgen.profile_fit import fit_profile
+        from dafgen.road.fit import fit_profile
 
         return fit_profile(self, shapes=shapes, **options)
 

@@ -1,11 +1,11 @@
 """Whole-event extremes for roads made only of profiles: a march over the profile nodes.
 
-When every feature of a road is a :class:`dafgen.profile.Profile` (piecewise linear, or
+When every feature of a road is a :class:`dafgen.road.profile.Profile` (piecewise linear, or
 piecewise quadratic for a moving average / tire footprint), the road under every contact is
 a polynomial of degree ≤ 2 between consecutive *events* (a contact crossing a sample). In
 the coordinate X = v·t (the road position of the first contact [m], contact i at X − l_i)
 the events X_n = x0_f + l_i + b_f ξ_k are **the same for every speed**; only the step
-durations Δ_n = (X_{n+1} − X_n)/v differ. Conventions as in :mod:`dafgen.event` (SI units;
+durations Δ_n = (X_{n+1} − X_n)/v differ. Conventions as in :mod:`dafgen.vehicle.event` (SI units;
 F is Eq. (2), **positive when the tire unloads**; load = static_load − F; times t [s] from
 t = 0 when the first contact is at road position 0).
 
@@ -18,7 +18,7 @@ a quadratic in τ; hence, exactly,
 
     q(Δ) = e^{λΔ} q(0) + u0 Δφ₁(λΔ) + u1 Δ²φ₂(λΔ) + 2 u2 Δ³φ₃(λΔ),
 
-with φ_j the exponential-integrator functions (series near 0, as in :mod:`dafgen.profile`).
+with φ_j the exponential-integrator functions (series near 0, as in :mod:`dafgen.road.profile`).
 e^{λΔ} is applied as 1 + expm1(λΔ) (the rounding of the factor is relative to λΔ). The
 step constants depend only on (step length, speed, mode): for equally spaced samples there
 are one or two distinct steps (tabled, up to 32), so the march costs one complex
@@ -54,7 +54,7 @@ signs, the window [0, T_end] and the passage, per output contact), the time of t
 found, and the lowest contact on a feature there (at an exit instant where F is
 continuous, a tie of the passage with the free stretch is reported as during the passage).
 After the last exit the harmonic form (``after_terms``, from the march's last state) is
-used by the caller, as for the general engine :class:`dafgen.event.WholeEvent`, which this
+used by the caller, as for the general engine :class:`dafgen.vehicle.event.WholeEvent`, which this
 class stands in for (``force(t)`` and other ``after_terms`` arguments are delegated to it).
 
 Memory is bounded: speeds are processed in chunks of about ``_CHUNK_BYTES`` (node values
@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dafgen.profile import _z_phi2, _z_phi3
+from dafgen.road.profile import _z_phi2, _z_phi3
 
 __all__ = ["ProfileEvent", "profile_only"]
 
@@ -87,9 +87,9 @@ def profile_only(features):
 class ProfileEvent:
     """Whole-event extremes of a road of profiles for N speeds (module docstring).
 
-    Same interface as :class:`dafgen.event.WholeEvent` for what the responses use:
+    Same interface as :class:`dafgen.vehicle.event.WholeEvent` for what the responses use:
     ``terms``, ``N``, ``extremes()``, ``after_terms()``, ``end_time()``, ``force(t)``.
-    ``features``: :class:`dafgen.event.Feature` tuples (x0 [m], scale a [m], width b [m],
+    ``features``: :class:`dafgen.vehicle.event.Feature` tuples (x0 [m], scale a [m], width b [m],
     Profile); ``speed`` (N,) [m/s].
     """
 
@@ -204,7 +204,7 @@ class ProfileEvent:
 
     def _general(self):
         if self._whole is None:
-            from dafgen.event import WholeEvent
+            from dafgen.vehicle.event import WholeEvent
 
             self._whole = WholeEvent(self.terms, self._features, self.v)
         return self._whole
@@ -223,7 +223,7 @@ class ProfileEvent:
         return res["after_c"], res["after_offset"]
 
     def extremes(self):
-        """The dict of :meth:`dafgen.event.WholeEvent.extremes` ((N, m) arrays)."""
+        """The dict of :meth:`dafgen.vehicle.event.WholeEvent.extremes` ((N, m) arrays)."""
         return {k: v for k, v in self._run().items() if not k.startswith("after_")}
 
     # ------------------------------------------------------------------ the march
@@ -232,7 +232,7 @@ class ProfileEvent:
             T = self.terms
             m, p = T.l.size, T.lam.size
             N = self.N
-            from dafgen.event import empty_extremes
+            from dafgen.vehicle.event import empty_extremes
 
             out = empty_extremes(N, m)
             out["after_c"] = np.zeros((N, m, p), dtype=complex)

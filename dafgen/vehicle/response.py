@@ -1,4 +1,4 @@
-"""Tire forces after a pothole: the result of :meth:`dafgen.vehicle.Vehicle.pothole`.
+"""Tire forces after a pothole: the result of :meth:`dafgen.vehicle.vehicle.Vehicle.pothole`.
 
 Paper Sections 4.3–6. After the last contact point has left the pothole (time T_p), mode j
 adds to contact force i the harmonic (Eqs. 28–31)
@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from dafgen.checks import finite_array, positive
-from dafgen.harmonics import signed_extremes
+from dafgen.vehicle.harmonics import signed_extremes
 
 __all__ = ["PotholeResponse", "harmonic_peak", "resolve_shape", "total_peak", "signed_extremes"]
 
@@ -250,7 +250,7 @@ def _check_time_scales(width, speed, axle_positions):
 
 MAX_EVENT_SAMPLES = 2e7
 """Largest number of samples the whole-event search may need for one case (the engine takes
-8 per period of the fastest mode wherever a contact is on a feature, dafgen.event): beyond
+8 per period of the fastest mode wherever a contact is on a feature, dafgen.vehicle.event): beyond
 it (e.g. a 0.5 m pothole at 1e-5 m/s) the case is refused instead of exhausting memory."""
 
 
@@ -416,7 +416,7 @@ class PotholeResponse:
     def total_peak(self):
         """max_{t ≥ T_p} |F_c^i(t)| [N] of the force summed over modes, shape batch + (m,).
 
-        Numerical (:mod:`dafgen.harmonics`): samples at 16 points per period of the fastest
+        Numerical (:mod:`dafgen.vehicle.harmonics`): samples at 16 points per period of the fastest
         mode still significant (multi-rate) until the envelope bound Σ_j |c_ij| e^{α_j t}
         falls below the best value found (so no later maximum is missed), then refines every
         sampled local extremum that could be the global one by Newton's method on dF/dt = 0.
@@ -434,7 +434,7 @@ class PotholeResponse:
     # -------------------------------------------------------------- the whole event
     def _whole(self):
         if "whole" not in self._cache:
-            from dafgen.event import Feature, WholeEvent, check_event_shape
+            from dafgen.vehicle.event import Feature, WholeEvent, check_event_shape
 
             check_event_shape(self.shape)
             B = self.batch_shape
@@ -478,7 +478,7 @@ class PotholeResponse:
 
     def _event_subset(self, idx):
         """combine_event of the flat cases ``idx`` alone (a task of the parallel search)."""
-        from dafgen.event import Feature, WholeEvent
+        from dafgen.vehicle.event import Feature, WholeEvent
 
         B = self.batch_shape
         a = np.broadcast_to(-self.depth, B).ravel()[idx]
@@ -730,7 +730,7 @@ def combine_event(w):
 
 def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
     """signed_extremes, extended to undamped (Re λ = 0) modes over the infinite horizon.
-    ``floor_hi``, ``floor_lo``: as in :func:`dafgen.harmonics.signed_extremes`.
+    ``floor_hi``, ``floor_lo``: as in :func:`dafgen.vehicle.harmonics.signed_extremes`.
 
     With undamped modes only, the sum never decays and its sup over t ≥ 0 is the **sum
     bound**: fmax = offset + Σ_j |c_j|, fmin = offset − Σ_j |c_j|, time inf: approached as
@@ -790,7 +790,7 @@ def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
 def total_peak(c, lam, chunk=None):
     """max_{t ≥ 0} |Re Σ_j c_j e^{λ_j t}| per row of ``c`` (N, p); returns (value, time).
 
-    The larger of the signed extremes of :func:`dafgen.harmonics.signed_extremes`. A vehicle
+    The larger of the signed extremes of :func:`dafgen.vehicle.harmonics.signed_extremes`. A vehicle
     with undamped modes only (Re λ = 0) gets the sum bound Σ|c_j| with time inf, one with
     undamped and damped modes the larger of the searched early extreme and the undamped
     sum bound (see _signed_extremes_any); one undamped mode alone: its amplitude, attained.

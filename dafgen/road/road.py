@@ -12,7 +12,7 @@ with r̃ = 0 before a feature and r̃ = END_LEVEL after it, so a feature that en
 level (a step, a ramp, a profile ending higher or lower) lifts every later feature with it.
 The road before the first feature is level at 0; the vehicle stands there at rest.
 
-:func:`traverse` returns the whole-event result of the engine in :mod:`dafgen.event` (the
+:func:`traverse` returns the whole-event result of the engine in :mod:`dafgen.vehicle.event` (the
 same class of result as ``vehicle.pothole``): the system is linear, so the forces are the
 exact superposition of the (feature, contact) contributions, batched over speeds.
 
@@ -25,8 +25,8 @@ behind); the after-passage harmonics (``contact_force``, ``total_peak``) use t �
 T_end = the time the last contact leaves the last feature (``passage_time``).
 
 Footprint: ``traverse(..., footprint=L)`` replaces every profile by its exact moving average
-over L (:meth:`dafgen.profile.Profile.moving_average`) and every library shape by the moving
-average of its module (:class:`dafgen.footprint.MovingAverage`, exact through the shape's
+over L (:meth:`dafgen.road.profile.Profile.moving_average`) and every library shape by the moving
+average of its module (:class:`dafgen.road.footprint.MovingAverage`, exact through the shape's
 own Φ and Φ(γ, s)).
 """
 
@@ -38,8 +38,8 @@ import os
 import numpy as np
 
 from dafgen.checks import positive
-from dafgen.profile import Profile
-from dafgen.response import PotholeResponse, _signed_extremes_any, resolve_shape
+from dafgen.road.profile import Profile
+from dafgen.vehicle.response import PotholeResponse, _signed_extremes_any, resolve_shape
 
 __all__ = ["Road", "RoadFeature", "RoadResponse", "traverse"]
 
@@ -89,7 +89,7 @@ class Road:
 
     ``features``: a sequence of ``(position, shape, depth, width)`` for library shapes
     (``shape`` a name such as "cosine" or a generated module; depth [m] > 0 a depression,
-    width [m] > 0) and ``(position, profile)`` for :class:`~dafgen.profile.Profile` objects
+    width [m] > 0) and ``(position, profile)`` for :class:`~dafgen.road.profile.Profile` objects
     (the profile's first sample is placed at ``position``). Positions [m] are where each
     feature starts, ≥ 0 (t = 0 is the first contact at position 0). Features must not
     overlap (one may start where the previous one ends); they are kept sorted by position.
@@ -221,18 +221,18 @@ class Road:
         feature replaced by its moving average (:meth:`Profile.moving_average`), placed at
         the same position (the averaged feature is ``length`` longer; time origin shifted by
         L/(2v), see :func:`traverse`), and every library-shape feature by
-        :class:`dafgen.footprint.MovingAverage` of its module (width b + L, same position and
+        :class:`dafgen.road.footprint.MovingAverage` of its module (width b + L, same position and
         depth). Averaged features may overlap (the superposition stays exact)."""
         ok = isinstance(length, (int, float, np.floating, np.integer)) and \
             not isinstance(length, bool) and np.isfinite(length) and length > 0
         if not ok:
             raise ValueError(f"footprint (tire contact length) must be a number > 0 m; got "
                              f"{length!r}")
-        from dafgen.footprint import MovingAverage
+        from dafgen.road.footprint import MovingAverage
 
         items = []
         for f in self.features:
-            if f.profile is None:  # library shape: r̄ of width b + L, exact (dafgen.footprint)
+            if f.profile is None:  # library shape: r̄ of width b + L, exact (dafgen.road.footprint)
                 items.append((f.position, MovingAverage(f.module, float(length) / f.width),
                               f.depth, f.width + float(length)))
             else:
@@ -261,8 +261,8 @@ class Road:
         return r
 
     def engine_features(self):
-        """The features as :class:`dafgen.event.Feature` tuples (x0, a, b, module)."""
-        from dafgen.event import Feature, check_event_shape
+        """The features as :class:`dafgen.vehicle.event.Feature` tuples (x0, a, b, module)."""
+        from dafgen.vehicle.event import Feature, check_event_shape
 
         out = []
         for f in self.features:
@@ -281,7 +281,7 @@ class Road:
 class RoadResponse(PotholeResponse):
     """Whole-event forces of a vehicle over a :class:`Road`, batched over speeds.
 
-    The same quantities as :class:`dafgen.response.PotholeResponse` (force(t), event_peak,
+    The same quantities as :class:`dafgen.vehicle.response.PotholeResponse` (force(t), event_peak,
     passage_peak, max_load/min_load/lift_off, the after-passage harmonics), with batch shape
     = speed.shape. Times: ``force(t)`` and every ``*_time`` of the event from t = 0 when the
     first contact is at road position 0; ``contact_force``, ``peak_time``,
@@ -292,9 +292,9 @@ class RoadResponse(PotholeResponse):
     """
 
     def __init__(self, vehicle, road, speed, footprint=None, engine="auto", workers=None):
-        from dafgen.event import WholeEvent
-        from dafgen.profile_event import ProfileEvent, profile_only
-        from dafgen.response import _check_workers
+        from dafgen.road.profile_event import ProfileEvent, profile_only
+        from dafgen.vehicle.event import WholeEvent
+        from dafgen.vehicle.response import _check_workers
 
         self.workers = _check_workers(workers)
         self._engine_arg = engine
@@ -323,7 +323,7 @@ class RoadResponse(PotholeResponse):
         else:
             w = WholeEvent(terms, feats, v)
             if engine in ("auto", "road"):
-                from dafgen.road_event import RoadEvent, road_event_applies
+                from dafgen.road.road_event import RoadEvent, road_event_applies
 
                 if road_event_applies(w):
                     w = RoadEvent.from_whole(w)
@@ -347,12 +347,12 @@ class RoadResponse(PotholeResponse):
 
     @property
     def engine(self):
-        """Which engine computes the extremes: "profile" (:class:`dafgen.profile_event.
-        ProfileEvent`, every feature a profile), "road" (:class:`dafgen.road_event.
-        RoadEvent`, library features at many speeds) or "general" (:class:`dafgen.event.
+        """Which engine computes the extremes: "profile" (:class:`dafgen.road.profile_event.
+        ProfileEvent`, every feature a profile), "road" (:class:`dafgen.road.road_event.
+        RoadEvent`, library features at many speeds) or "general" (:class:`dafgen.vehicle.event.
         WholeEvent`)."""
-        from dafgen.profile_event import ProfileEvent
-        from dafgen.road_event import RoadEvent
+        from dafgen.road.profile_event import ProfileEvent
+        from dafgen.road.road_event import RoadEvent
 
         w = self._whole()
         if isinstance(w, ProfileEvent):
@@ -370,7 +370,7 @@ class RoadResponse(PotholeResponse):
         return self._after()[1]
 
     def _event(self):
-        from dafgen.profile_event import ProfileEvent
+        from dafgen.road.profile_event import ProfileEvent
 
         w = self._whole()
         if not isinstance(w, ProfileEvent):
@@ -422,7 +422,7 @@ class RoadResponse(PotholeResponse):
 def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     """Whole-event tire forces of ``vehicle`` over ``road`` at ``speed`` [m/s] (any shape).
 
-    ``road``: a :class:`Road` or a :class:`~dafgen.profile.Profile` (then a road of that one
+    ``road``: a :class:`Road` or a :class:`~dafgen.road.profile.Profile` (then a road of that one
     profile at position 0: t = 0 when the first contact is at its first sample). Returns a
     :class:`RoadResponse` (the class of ``vehicle.pothole``'s result, batch = speed.shape).
 
@@ -434,18 +434,18 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     position 0** (its centre is L/2 behind). After the passage each harmonic is the point
     contact's times sinh(γc/2)/(γc/2), c = L/b, with that shifted time origin (tested).
     Library-shape features with a footprint become their exact moving average
-    (:class:`dafgen.footprint.MovingAverage`, width b + L, starting at the same position).
+    (:class:`dafgen.road.footprint.MovingAverage`, width b + L, starting at the same position).
 
     ``engine``: "auto" (default) computes the extremes of a road whose features are all
     profiles (and a vehicle whose modes all decay) by the node march of
-    :mod:`dafgen.profile_event`; a road of marchable library features at more than one
-    speed by the road march of :mod:`dafgen.road_event`; every other road by
-    :class:`dafgen.event.WholeEvent`. "general" forces the last, "profile" and "road" the
+    :mod:`dafgen.road.profile_event`; a road of marchable library features at more than one
+    speed by the road march of :mod:`dafgen.road.road_event`; every other road by
+    :class:`dafgen.vehicle.event.WholeEvent`. "general" forces the last, "profile" and "road" the
     others (ValueError if they do not apply). All give the same suprema (tested to 1e-9
     relative, measured ~1e-14); ``force(t)`` is always the general engine's.
 
     ``workers`` = N: the extremes of many speeds are searched in N forked processes (the
-    speeds dealt out in turn, at least ``dafgen.response.MIN_CASES_PER_WORKER`` per
+    speeds dealt out in turn, at least ``dafgen.vehicle.response.MIN_CASES_PER_WORKER`` per
     process; same code and results to rounding, as in ``vehicle.pothole``).
     """
     if isinstance(road, Profile):

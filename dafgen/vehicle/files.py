@@ -4,7 +4,7 @@ A vehicle is named either by a built-in (``quarter-car``, ``half-car``, ``sdof``
 ``golden-car``) or by the path of a TOML file in one of two forms (SI units throughout):
 
 1. **A built-in family with named parameters**, the keyword arguments of the model function in
-   :mod:`dafgen.models` (parameters left out take that function's defaults)::
+   :mod:`dafgen.vehicle.models` (parameters left out take that function's defaults)::
 
        family = "quarter-car"      # or "half-car", "sdof", "golden-car"
        k1 = 2.0e6                  # N/m
@@ -46,7 +46,7 @@ class VehicleFileError(ValueError):
 
 
 def _families():
-    from dafgen import models
+    from dafgen.vehicle import models
 
     return {"quarter-car": models.quarter_car, "half-car": models.half_car,
             "sdof": models.sdof, "golden-car": models.golden_car}
@@ -54,7 +54,7 @@ def _families():
 
 SDOF_DEFAULTS = {"f0": 2.0, "zeta": 0.1, "k": 1.0e6}
 """Parameters of the built-in name ``sdof`` (f0 [Hz], ζ [-], k [N/m]); in a file they are
-required, as :func:`dafgen.models.sdof` has no defaults."""
+required, as :func:`dafgen.vehicle.models.sdof` has no defaults."""
 
 BUILTINS = ("quarter-car", "half-car", "sdof", "golden-car")
 """Built-in vehicle names; each is the model function's defaults (``sdof``: SDOF_DEFAULTS)."""
@@ -167,7 +167,7 @@ def _from_family(where, data, options):
 
 
 def _from_matrices(where, data, options):
-    from dafgen.vehicle import Vehicle
+    from dafgen.vehicle.vehicle import Vehicle
 
     allowed = set(_MATRIX_KEYS) | set(_COMMON_KEYS)
     unknown = sorted(set(data) - allowed)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dafgen.vehicle import Vehicle
+from dafgen.vehicle.vehicle import Vehicle
 
 __all__ = ["sdof", "quarter_car", "half_car", "golden_car"]
 

@@ -51,7 +51,7 @@ import re
 
 import numpy as np
 
-from dafgen.profile import Profile, atomic_write_text
+from dafgen.road.profile import Profile, atomic_write_text
 
 __all__ = ["read_profile", "write_csv", "write_erd", "UNITS"]
 
@@ -143,7 +143,7 @@ def _number(token, path, lineno, what):
 
 
 def read_profile(path, *, units=None, channel=None, format=None):
-    """Read a CSV or ERD profile file into a :class:`~dafgen.profile.Profile` (module doc)."""
+    """Read a CSV or ERD profile file into a :class:`~dafgen.road.profile.Profile` (module doc)."""
     ux, uz = _parse_units_arg(units)
     p, lines = _read_text(path)
     if format is None:

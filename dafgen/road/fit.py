@@ -76,7 +76,7 @@ class ProfileFit:
     def road(self, fit=None):
         """A :class:`dafgen.Road` of the fitted shape placed where it sits on the profile
         (position = start − first sample of the used window)."""
-        from dafgen.road import Road
+        from dafgen.road.road import Road
 
         f = self.best if fit is None else fit
         x_lo = self.window[0]
@@ -91,7 +91,7 @@ class ProfileFit:
         ``profile_peak``, ``shape_peak`` (event peaks [N]) and ``relative_difference`` =
         (shape − profile)/profile. Needs library modules with phi_partial.
         """
-        from dafgen.road import traverse
+        from dafgen.road.road import traverse
 
         prof = self.profile.window(*self.window)
         rp = traverse(vehicle, prof, speed)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from dafgen.checks import check_axle_positions, check_shape, finite_array, positive
-from dafgen.modal import group_equal, mode_order
+from dafgen.vehicle.modal import group_equal, mode_order
 
 __all__ = ["Vehicle", "STANDARD_GRAVITY"]
 
@@ -449,11 +449,11 @@ class Vehicle:
         return None if self._static is None else self._static.copy()
 
     def modal_terms(self):
-        """:class:`dafgen.event.ModalTerms` of this vehicle (for the whole-event engine).
+        """:class:`dafgen.vehicle.event.ModalTerms` of this vehicle (for the whole-event engine).
 
         Raises ValueError for a vehicle read from an old file without d2 = ψ*B2.
         """
-        from dafgen.event import ModalTerms
+        from dafgen.vehicle.event import ModalTerms
 
         if self._D2 is None:
             raise ValueError("this vehicle has no d2 = ψ*B2 modal data (saved by an older "
@@ -487,7 +487,7 @@ class Vehicle:
 
     # ------------------------------------------------------------------ forces
     def pothole(self, shape, depth, width, speed, footprint=None, workers=None):
-        """Tire forces after passing a pothole; see :class:`dafgen.response.PotholeResponse`.
+        """Tire forces after passing a pothole; see :class:`~dafgen.vehicle.response.PotholeResponse`.
 
         Parameters
         ----------
@@ -502,23 +502,23 @@ class Vehicle:
 
         footprint : float, optional
             Tire contact length L [m] > 0: every tire follows the centred moving average of
-            the road over L (:mod:`dafgen.footprint`, exact through the shape's own Φ). Then
+            the road over L (:mod:`dafgen.road.footprint`, exact through the shape's own Φ). Then
             depth and width must be single numbers (speed may be an array), the result is
-            that of :func:`dafgen.road.traverse` over the one-feature road, and t = 0 is the
+            that of :func:`dafgen.road.road.traverse` over the one-feature road, and t = 0 is the
             moment the FRONT edge of the first contact patch reaches the pothole's start.
 
         workers : int, optional
             Processes for the whole-event search (``event_peak``, loads, …) of many cases:
             the cases are dealt out in turn to forked processes (the same code; results
             equal to one process's to rounding, ≤ 1e-13 relative; at least
-            ``dafgen.response.MIN_CASES_PER_WORKER`` cases per process, else fewer; without
+            ``dafgen.vehicle.response.MIN_CASES_PER_WORKER`` cases per process, else fewer; without
             ``fork`` this process). Default None: this process. The after-passage harmonics
             are not affected.
 
         depth, width and speed broadcast together.
         """
         if footprint is not None:
-            from dafgen.road import Road, traverse
+            from dafgen.road.road import Road, traverse
 
             if np.ndim(depth) or np.ndim(width):
                 raise ValueError("pothole(..., footprint=L): give one depth and one width "
@@ -526,14 +526,14 @@ class Vehicle:
                                  "per width, or build a dafgen.Road")
             return traverse(self, Road([(0.0, shape, depth, width)]), speed,
                             footprint=footprint, workers=workers)
-        from dafgen.response import PotholeResponse
+        from dafgen.vehicle.response import PotholeResponse
 
         return PotholeResponse(self, shape, depth, width, speed, workers=workers)
 
     def traverse(self, road_or_profile, speed, footprint=None, workers=None):
         """Whole-event tire forces over a :class:`dafgen.Road` or :class:`dafgen.Profile`.
 
-        Calls :func:`dafgen.road.traverse`; the result (a ``RoadResponse``) has the
+        Calls :func:`dafgen.road.road.traverse`; the result (a ``RoadResponse``) has the
         attributes of :meth:`pothole`'s result, batch shape = ``speed.shape`` [m/s].
         F is the paper's Eq. (2) dynamic contact force, positive when the tire unloads
         (wheel load = static_load − F). Time origin: t = 0 when the first contact is at road
@@ -542,7 +542,7 @@ class Vehicle:
         are timed from ``passage_time`` (the last contact leaves the last feature).
         ``workers``: processes for the search of many speeds (see :func:`traverse`).
         """
-        from dafgen.road import traverse
+        from dafgen.road.road import traverse
 
         return traverse(self, road_or_profile, speed, footprint=footprint, workers=workers)
 

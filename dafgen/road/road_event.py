@@ -1,10 +1,10 @@
 """Whole-event extremes of a road of library features, batched over speeds: one march.
 
-:class:`RoadEvent` stands in for :class:`dafgen.event.WholeEvent` (same results, same
+:class:`RoadEvent` stands in for :class:`dafgen.vehicle.event.WholeEvent` (same results, same
 interface for what the responses use: ``extremes()``, ``after_terms()``, ``end_time()``,
 ``force(t)``) when the road's features are the same for every speed (a :class:`dafgen.Road`
 traversed at many speeds) and every shape's Φ may be marched (generated modules with finite
-slopes; see ``WholeEvent``). Conventions as in :mod:`dafgen.event`: SI units; F is the
+slopes; see ``WholeEvent``). Conventions as in :mod:`dafgen.vehicle.event`: SI units; F is the
 paper's Eq. (2) dynamic contact force, **positive when the tire unloads**; the wheel load is
 static_load − F; times t [s] from t = 0 when the first contact is at road position 0.
 
@@ -24,7 +24,7 @@ never by quadrature. On a segment with pairs on, the samples are uniform in X (s
 pair's s), the same s grid for every speed of a chunk (speeds sorted, chunks of similar
 speed; the count is that of the chunk's slowest speed, at least WholeEvent's: 8 per period
 of the fastest mode and 8 per segment), and each pair's Φ is marched as in
-``dafgen.event._phi_march``: Φ(s + δ) = e^{γδ}Φ(s) + γδ ∫₀¹ e^{γδ(1−x)} r̃(s + δx) dx by the
+``dafgen.vehicle.event._phi_march``: Φ(s + δ) = e^{γδ}Φ(s) + γδ ∫₀¹ e^{γδ(1−x)} r̃(s + δx) dx by the
 6-point Gauss–Legendre rule. The shape values at the nodes do not depend on the speed: one
 evaluation per chunk and segment, the increments one product with the per-speed weights.
 A pair's Φ starts at 0 at its entry and continues across the breakpoints of its shape.
@@ -44,7 +44,7 @@ Extremes: the samples' local extremes within the curvature margin of the case's 
 are refined exactly as in ``WholeEvent`` (cubic Hermite start, secant steps on F′; F and
 F′ at an iterate from the kept Ψ of its bracket's left sample by the same Gauss–Legendre
 step over the part of the step it needs, ``WholeEvent._refine``); the stretches with no
-pair on (free vibration) are searched by :func:`dafgen.harmonics.signed_extremes` with the
+pair on (free vibration) are searched by :func:`dafgen.vehicle.harmonics.signed_extremes` with the
 window extremes as floors, from the exact P at their start, only where the bound of
 :func:`_stretch_bound` (Σ|c|, or the pair bound for modes of close frequency) can beat them.
 A contact that crosses the same s range on the same steps as one before it (the rear axle
@@ -58,7 +58,8 @@ import math
 
 import numpy as np
 
-from dafgen.event import (
+from dafgen.road.profile_event import _one_blas_thread
+from dafgen.vehicle.event import (
     _EDGE,
     _GL_1X,
     _GL_W,
@@ -71,7 +72,6 @@ from dafgen.event import (
     _snap,
     empty_extremes,
 )
-from dafgen.profile_event import _one_blas_thread
 
 __all__ = ["RoadEvent", "road_event_applies"]
 
@@ -103,7 +103,7 @@ def road_event_applies(wf):
 
 class RoadEvent(WholeEvent):
     """The whole event of one road at N speeds (module docstring); ``terms``, ``features``
-    (dafgen.event.Feature: x0 [m], scale a [m], width b [m], shape; the same for every
+    (dafgen.vehicle.event.Feature: x0 [m], scale a [m], width b [m], shape; the same for every
     speed), ``speed`` (N,) [m/s]. Everything but ``extremes()`` is WholeEvent's."""
 
     def __init__(self, terms, features, speed):
@@ -732,7 +732,7 @@ class RoadEvent(WholeEvent):
     def _free(self, cases, free, out):
         """Window extremes on the stretches with no pair on: harmonic sums from the exact
         past part P at their start (F = Re Σ G P e^{λτ} + offset)."""
-        from dafgen.harmonics import signed_extremes
+        from dafgen.vehicle.harmonics import signed_extremes
 
         if not free:
             return
@@ -874,8 +874,8 @@ def _scatter_add(out, rows, vals):
 
 
 def type_feature(f, rows):
-    """The dafgen.event.Feature of an engine feature dict, restricted to ``rows``."""
-    from dafgen.event import Feature
+    """The dafgen.vehicle.event.Feature of an engine feature dict, restricted to ``rows``."""
+    from dafgen.vehicle.event import Feature
 
     return Feature(f["x0"][rows], f["a"][rows], f["b"][rows], f["mod"])
 

@@ -1,4 +1,4 @@
-"""Survey tables in row chunks, and whole-or-nothing output files, for :mod:`dafgen.screening`.
+"""Survey tables in row chunks, and whole-or-nothing output files, for :mod:`dafgen.screening.run`.
 
 Reading
 -------

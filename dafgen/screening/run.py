@@ -28,7 +28,7 @@ Per irregularity: the worst case (largest load ratio, with its vehicle and speed
 largest event peak, the traffic-weighted damage per passage Σ_vehicles share ×
 Σ_speeds weight × damage, and the rank by that damage (1 = most damaging).
 
-Survey columns (CSV or Parquet; :mod:`dafgen.screening_io` says how files are read)
+Survey columns (CSV or Parquet; :mod:`dafgen.screening.io` says how files are read)
 ---------------------------------------------------------------------------------------
 * ``id`` (required): any non-empty value;
 * depth (required, > 0: a depression), exactly one of ``depth`` or ``depth_m`` [m], or
@@ -38,7 +38,7 @@ Survey columns (CSV or Parquet; :mod:`dafgen.screening_io` says how files are re
 * ``shape`` (optional): a library shape name (``dafgen.known_shapes()``), empty or absent
   meaning ``cosine``; or a measured profile file (``.csv``/``.erd``/``.txt``, relative to
   the survey's folder, :data:`PROFILE_SUFFIXES`), whose forces come from
-  ``dafgen.road.traverse``;
+  ``dafgen.road.road.traverse``;
 * speed limit (optional; required when a fleet vehicle uses ``speeds = "speed limit"``):
   ``speed_limit``/``speed_limit_ms`` [m/s] or ``speed_limit_kmh`` [km/h];
 * location (optional): ``chainage`` [m]; ``lon`` and ``lat`` [WGS84 degrees] (both or
@@ -103,8 +103,8 @@ _MAX_WIDTH = 50.0     # m
 _MAX_SPEED = 70.0     # m/s (252 km/h)
 
 
-from dafgen.response import MIN_WIDTH  # noqa: E402  (the runtime's narrowest width)
-from dafgen.screening_io import SurveyError  # noqa: E402  (re-exported)
+from dafgen.screening.io import SurveyError  # noqa: E402  (re-exported)
+from dafgen.vehicle.response import MIN_WIDTH  # noqa: E402  (the runtime's narrowest width)
 
 
 class FleetError(ValueError):
@@ -286,7 +286,7 @@ def _fleet_vehicle(where, base, i, e, names):
 
 
 def _load_model(where, label, base, model):
-    from dafgen.cli.vehicle_file import BUILTINS, VehicleFileError, load_vehicle
+    from dafgen.vehicle.files import BUILTINS, VehicleFileError, load_vehicle
 
     spec = model if model in BUILTINS else str(base / model)
     try:
@@ -423,7 +423,7 @@ def screen_chunk(df, spec):
     """
     import pandas as pd
 
-    from dafgen.screening_io import FIELD_COUNT
+    from dafgen.screening.io import FIELD_COUNT
 
     cs, fleet = spec.columns, spec.fleet
     n = len(df)
@@ -450,7 +450,7 @@ def screen_chunk(df, spec):
         ok = np.isfinite(si)
         if lo_rule == "positive":
             flag(ok & (si <= 0), col, text, f"the {what} must be > 0")
-        elif lo_rule == "width":     # the runtime's rule (dafgen.response.MIN_WIDTH)
+        elif lo_rule == "width":     # the runtime's rule (dafgen.vehicle.response.MIN_WIDTH)
             flag(ok & (si < MIN_WIDTH), col, text, f"the {what} must be ≥ {MIN_WIDTH:g} m")
         if hi is not None:
             unit = "m" if what != "speed limit" else "m/s"
@@ -644,13 +644,13 @@ clear "cannot connect" error."""
 PROFILE_SUFFIXES = (".csv", ".erd", ".txt")
 """A shape cell ending in one of these names a measured profile file (dafgen.Profile.read:
 CSV x, z or ERD), relative to the survey's folder; its forces come from
-``dafgen.road.traverse`` (t = 0 when the first contact is at the profile's first sample),
+``dafgen.road.road.traverse`` (t = 0 when the first contact is at the profile's first sample),
 while the row's depth and width still give its geometry (the geometric rule)."""
 
 
 def _read_profile(base, name):
     """A dafgen.Profile, or the reason (a string) why the file cannot be used."""
-    from dafgen.profile import Profile
+    from dafgen.road.profile import Profile
 
     path = Path(name) if Path(name).is_absolute() else Path(base) / name
     if not path.is_file():
@@ -663,7 +663,7 @@ def _read_profile(base, name):
 
 def _profile_quantities(fv, profile, speed):
     """Whole-event quantities of one profile row, shaped (1, S, m)."""
-    from dafgen.road import traverse
+    from dafgen.road.road import traverse
 
     r = traverse(fv.vehicle, profile, speed[0])
     return {k: np.asarray(getattr(r, k))[None] for k in ("event_peak", "max_load",
@@ -809,7 +809,7 @@ def rank_by_damage(damage):
 # ============================================================================ driving
 def _prepare(survey, fleet, exponent, chunk_rows, package):
     from dafgen.library import known_shapes
-    from dafgen.screening_io import open_survey, plan_parts
+    from dafgen.screening.io import open_survey, plan_parts
 
     if not isinstance(fleet, Fleet):
         fleet = load_fleet(fleet)
@@ -826,7 +826,7 @@ def _prepare(survey, fleet, exponent, chunk_rows, package):
 
 def iter_wide(src, parts, spec, *, dask=False, scheduler=None, n_workers=2, progress=False):
     """Yield :func:`screen_chunk`'s output part by part, in survey order."""
-    from dafgen.screening_io import read_part
+    from dafgen.screening.io import read_part
 
     bar = _progress(src.n_rows, progress)
     try:
@@ -863,7 +863,7 @@ class _ReadPart:
         self.src = src
 
     def __call__(self, part):
-        from dafgen.screening_io import read_part
+        from dafgen.screening.io import read_part
 
         return read_part(self.src, part)
 
@@ -877,7 +877,7 @@ def _iter_dask(src, parts, spec, scheduler, n_workers):
     import dask.dataframe as dd
     from distributed import Client, LocalCluster
 
-    from dafgen.screening_io import Part, read_part
+    from dafgen.screening.io import Part, read_part
 
     # Dask would turn text columns into its own string type; keep pandas' own so that the
     # frames are the in-process ones exactly.
@@ -971,7 +971,7 @@ def screen(survey, fleet, *, exponent=DEFAULT_EXPONENT, chunk_rows=20_000, dask=
     if summaries:
         summary = pd.concat(summaries, ignore_index=True)
     else:
-        from dafgen.screening_io import Part, read_part
+        from dafgen.screening.io import Part, read_part
         summary = summary_from_wide(screen_chunk(read_part(src, Part(0, 0, 0)), spec))
     summary = _insert_rank(summary)
     if not cases:
@@ -979,7 +979,7 @@ def screen(survey, fleet, *, exponent=DEFAULT_EXPONENT, chunk_rows=20_000, dask=
     if case_frames:
         allcases = pd.concat(case_frames, ignore_index=True)
     else:
-        from dafgen.screening_io import Part, read_part
+        from dafgen.screening.io import Part, read_part
         allcases = cases_from_wide(screen_chunk(read_part(src, Part(0, 0, 0)), spec),
                                    spec.fleet)
     return summary, allcases
@@ -1033,7 +1033,7 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from dafgen.screening_io import AtomicFile
+    from dafgen.screening.io import AtomicFile
 
     out = Path(out)
     src, parts, spec = _prepare(survey, fleet, exponent, chunk_rows, package)
@@ -1092,7 +1092,7 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
                                           None if lines is None else int(lines[i]),
                                           wide["error"].iat[i]))
         if "unranked" not in writers:  # an empty survey: write the empty tables
-            from dafgen.screening_io import Part, read_part
+            from dafgen.screening.io import Part, read_part
             wide = screen_chunk(read_part(src, Part(0, 0, 0)), spec)
             _write_parquet(writers, "unranked", unranked, summary_from_wide(wide))
             _write_parquet(writers, "cases", tmp["cases"], cases_from_wide(wide, spec.fleet))
@@ -1141,7 +1141,7 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
         ratio = np.concatenate(ratio) if ratio else np.zeros(0)
         report.geometric = geometric_comparison(depth, width, damage, rank)
         if "figure" in tmp:
-            from dafgen.screening_plot import screening_figure
+            from dafgen.screening.plot import screening_figure
 
             fig = screening_figure(depth, width, ratio, lift, title=Path(src.name).name)
             fig.savefig(tmp["figure"], dpi=120, format="png")

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from dafgen.checks import finite_array, positive
-from dafgen.response import resolve_shape
+from dafgen.vehicle.response import resolve_shape
 
 __all__ = ["simulate", "Simulation"]
 
