@@ -487,7 +487,8 @@ class Vehicle:
 
     # ------------------------------------------------------------------ forces
     def pothole(self, shape, depth, width, speed, footprint=None, workers=None):
-        """Tire forces after passing a pothole; see :class:`~dafgen.vehicle.response.PotholeResponse`.
+        """Tire forces after passing a pothole (a
+        :class:`~dafgen.vehicle.response.PotholeResponse`).
 
         Parameters
         ----------
