@@ -346,7 +346,7 @@ def _write_history(args, vehicle, res, source):
         return
     import os
 
-    from dafgen.road.profile import atomic_write_text
+    from dafgen.outputs import atomic_write_text
 
     folder = os.path.dirname(os.path.abspath(args.history))
     if not os.path.isdir(folder):
@@ -876,7 +876,7 @@ def _csv_header(args, what):
 
 
 def _map_csv_harmonics(args, amp, peak, tot):
-    from dafgen.road.profile import atomic_write_text
+    from dafgen.outputs import atomic_write_text
 
     S, W, m, p = amp.shape
     rows = _csv_header(args, "per harmonic: amplitude and peak of |F| after T_p; mode "
@@ -895,7 +895,7 @@ def _map_csv_harmonics(args, amp, peak, tot):
 
 
 def _map_csv_event(args, vals, lift):
-    from dafgen.road.profile import atomic_write_text
+    from dafgen.outputs import atomic_write_text
 
     S, W, m = vals.shape
     col = args.quantity.replace("-", "_") + ("" if args.quantity == "load-ratio" else "_n")

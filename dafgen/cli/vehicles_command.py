@@ -94,7 +94,7 @@ def _vehicles(args):
         return 2
     print(_describe(vehicle, label, args.name))
     if args.toml is not None:
-        from dafgen.road.profile import atomic_write_text
+        from dafgen.outputs import atomic_write_text
 
         atomic_write_text(args.toml, text)
         print(f"wrote {args.toml}")

@@ -51,7 +51,8 @@ import re
 
 import numpy as np
 
-from dafgen.road.profile import Profile, atomic_write_text
+from dafgen.outputs import atomic_write_text
+from dafgen.road.profile import Profile
 
 __all__ = ["read_profile", "write_csv", "write_erd", "UNITS"]
 

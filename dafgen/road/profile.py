@@ -87,8 +87,6 @@ Units: x, z, start, width, scale in m; γ dimensionless (λ [rad/s]·b [m]/v [m/
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 
 import numpy as np
 
@@ -738,23 +736,3 @@ class Profile:
         from dafgen.road.fit import fit_profile
 
         return fit_profile(self, shapes=shapes, **options)
-
-
-def atomic_write_text(path, text):
-    """Write ``text`` to ``path`` whole or not at all (temp file in the folder + os.replace)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
