@@ -1,9 +1,36 @@
 """Input checks shared by the vehicle runtime: each raises a ValueError that names the
 parameter and the rule it breaks (SI units: lengths m, speeds m/s)."""
 
+import warnings
+
 import numpy as np
 
-__all__ = ["finite_array", "check_shape", "check_axle_positions", "positive"]
+__all__ = ["finite_array", "check_shape", "check_axle_positions", "positive", "UnitsWarning",
+           "warn_implausible"]
+
+
+class UnitsWarning(UserWarning):
+    """An input whose size suggests other units than the SI ones dafgen takes (a depth in
+    mm read as m, a speed in km/h read as m/s). The computation goes on with the value as
+    given; the message names the fix. The CLI prints it as one line."""
+
+
+def warn_implausible(name, value, limit, unit, fix, where=""):
+    """Warn once (:class:`UnitsWarning`) when any of ``value`` exceeds ``limit`` in size.
+
+    ``name`` the parameter as the user wrote it (``"depth"``, ``"--speed"``, ``"column
+    speed_limit"``); ``unit`` its SI unit (``"m"``); ``fix`` what to do if it was meant in
+    other units (``"depth is in metres: 20 mm is 0.02"``); ``where`` an optional file/row
+    prefix. Returns True if it warned. NaN entries are left to the finite checks.
+    """
+    arr = np.abs(np.asarray(value, dtype=float))
+    big = arr[np.isfinite(arr) & (arr > limit)]
+    if big.size == 0:
+        return False
+    lead = f"{where}: " if where else ""
+    warnings.warn(f"{lead}{name} = {float(big.max()):.6g} {unit} is over {limit:g} {unit}, "
+                  f"implausible in SI units; {fix}", UnitsWarning, stacklevel=3)
+    return True
 
 
 def finite_array(name, value, ndim=None, dtype=float):
