@@ -57,7 +57,7 @@ DIGEST_CHARS = 32
 KILL_POINTS = ("after-first-file", "before-swap", "between-renames", "after-swap")
 
 
-GENERATOR_MODULES = ("symbols", "safe_expr", "shape_file", "pieces", "validate", "derive",
+GENERATOR_MODULES = ("symbols", "errors", "safe_expr", "shape_file", "pieces", "validate", "derive",
                      "moments", "series", "outer", "fallback", "end_expansion", "printer",
                      "render", "build", "selfcheck", "generate", "limits", "partial",
                      "special", "special_pieces", "bessel", "pieces_fallback")

@@ -39,6 +39,8 @@ import threading
 import time
 from contextlib import contextmanager
 
+from dafgen.codegen.errors import ShapeError
+
 MAX_NODES = 2000
 MAX_DEPTH = 100
 MAX_DIGITS = 60
@@ -71,8 +73,6 @@ class _Frame:
         self.fired = False
 
     def error(self):
-        from dafgen.codegen.safe_expr import ShapeError
-
         lead = f"{self.where}: " if self.where else ""
         return ShapeError(f"{lead}stage '{self.stage}' exceeded its time limit of "
                           f"{self.seconds:g} s and was stopped (the expression is too costly "

@@ -19,12 +19,8 @@ import operator
 import sympy
 
 from dafgen.codegen import limits
+from dafgen.codegen.errors import ShapeError, describe  # noqa: F401  (re-exported)
 from dafgen.codegen.symbols import xi
-
-
-class ShapeError(ValueError):
-    """A shape file or expression breaks a rule; the message names file, line and rule."""
-
 
 FUNCTIONS = {
     name: getattr(sympy, name)
@@ -55,21 +51,6 @@ _CMPOPS = {
     ast.GtE: sympy.Ge,
 }
 _ARITH_ERRORS = (TypeError, ValueError, ArithmeticError, RecursionError)
-
-
-def describe(exc):
-    """An unexpected exception in one line, naming the generator stage (module) where it
-    was raised: ``ZeroDivisionError in stage selfcheck (selfcheck.py:48): (no message)``."""
-    import traceback
-
-    stage = None
-    for frame in traceback.extract_tb(exc.__traceback__):
-        parts = frame.filename.replace("\\", "/").split("/")
-        if len(parts) >= 2 and parts[-2] == "codegen" and parts[-1].endswith(".py"):
-            stage = f"{parts[-1][:-3]} ({parts[-1]}:{frame.lineno})"
-    first = (str(exc).splitlines() or [""])[0][:200] or "(no message)"
-    return f"{type(exc).__name__} in stage {stage}: {first}" if stage else \
-        f"{type(exc).__name__}: {first}"
 
 
 def _is_condition(value):
