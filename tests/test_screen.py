@@ -442,7 +442,7 @@ def test_command_bad_input_exit_2_nothing_written(tmp_path, small_survey, small_
 
 def test_failure_midway_leaves_no_output(tmp_path, small_survey, small_fleet, monkeypatch):
     """A crash after the first chunk: no output file, no temporary file left behind."""
-    import dafgen.screening.run as scr
+    import dafgen.screening.stream as scr
 
     calls = {"n": 0}
     real = scr.screen_chunk
@@ -471,7 +471,7 @@ def test_existing_output_is_replaced_whole(tmp_path, small_survey, small_fleet):
 def test_chunks_are_bounded(tmp_path, small_fleet, monkeypatch):
     """Memory bound: the screening never sees more than chunk_rows survey rows at once (so
     never more than chunk_rows × vehicles × speeds cases)."""
-    import dafgen.screening.run as scr
+    import dafgen.screening.stream as scr
 
     sizes = []
     real = scr.screen_chunk
@@ -527,9 +527,9 @@ def test_profile_file_rows_equal_traverse(tmp_path):
 
 def test_cross_chunk_cache_gives_the_same_rows(tmp_path, small_fleet, monkeypatch):
     """The optional cross-chunk cache of unit-depth extremes (off by default, see
-    dafgen.screening.run.CROSS_CHUNK): with it on, rows split over chunks of 2 (so later chunks
+    dafgen.screening.chunk.CROSS_CHUNK): with it on, rows split over chunks of 2 (so later chunks
     reuse earlier pairs) equal the uncached screening to RTOL_API, and pairs were reused."""
-    import dafgen.screening.run as scr
+    import dafgen.screening.chunk as scr
 
     fleet = load_fleet(small_fleet)
     survey = write(tmp_path / "rep.csv", REPEATED_SURVEY)

@@ -86,8 +86,8 @@ def test_whole_example_survey_dask_equals_in_process(cluster):
 
 @pytest.mark.slow  # the connection attempt waits for its (3 s) timeout
 def test_unreachable_scheduler_is_a_clear_error(survey_part, monkeypatch):
-    import dafgen.screening.run
+    import dafgen.screening.stream
 
-    monkeypatch.setattr(dafgen.screening.run, "CONNECT_TIMEOUT", 3.0)  # a real attempt, shorter
+    monkeypatch.setattr(dafgen.screening.stream, "CONNECT_TIMEOUT", 3.0)  # a real attempt, shorter
     with pytest.raises(ValueError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
         screen(survey_part, FLEET, dask=True, scheduler="tcp://127.0.0.1:9")

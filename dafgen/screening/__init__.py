@@ -1,8 +1,12 @@
 """The screening wing: a pothole survey screened against a traffic fleet (needs the
 ``screen`` extra: pandas, pyarrow, dask, tqdm).
 
-Modules: :mod:`~dafgen.screening.io` (survey files, chunked reading, atomic outputs),
-:mod:`~dafgen.screening.run` (the fleet, the chunked run, damage, output files),
+Modules: :mod:`~dafgen.screening.io` (survey files, chunked reading),
+:mod:`~dafgen.screening.survey` (survey columns, result columns, the geometric rule),
+:mod:`~dafgen.screening.fleet` (fleet files), :mod:`~dafgen.screening.chunk` (one chunk
+screened: cases, worst case, damage, rank), :mod:`~dafgen.screening.stream` (the chunked
+run, in-process or on Dask), :mod:`~dafgen.screening.result_files` (the output files),
+:mod:`~dafgen.screening.run` (:func:`screen`; re-exports the names above),
 :mod:`~dafgen.screening.plot` (the screening figure).
 
 Public names load lazily: ``from dafgen.screening import screen, screen_to_files``.

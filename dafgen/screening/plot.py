@@ -17,7 +17,7 @@ def screening_figure(depth, width, ratio, lift_off, title=""):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from dafgen.screening.run import GEOMETRIC_RULE
+    from dafgen.screening.survey import GEOMETRIC_RULE
 
     depth, width, ratio = (np.asarray(x, float) for x in (depth, width, ratio))
     lift_off = np.asarray(lift_off, bool)

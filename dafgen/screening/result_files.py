@@ -1,0 +1,302 @@
+"""The output files of a screening (:func:`screen_to_files`): the per-irregularity and
+per-case Parquet tables, their CSV copies, GeoJSON points and the figure, all written whole
+or not at all."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dafgen.screening.chunk import (
+    cases_from_wide,
+    insert_rank,
+    rank_by_damage,
+    screen_chunk,
+    summary_from_wide,
+)
+from dafgen.screening.io import SurveyError
+from dafgen.screening.stream import iter_wide, prepare
+from dafgen.screening.survey import DEFAULT_EXPONENT, GEOMETRIC_RULE
+
+__all__ = ["screen_to_files", "ScreenReport", "geometric_comparison", "MAX_LISTED_ERRORS"]
+
+
+@dataclass
+class ScreenReport:
+    """What :func:`screen_to_files` did: counts, the failed rows, the written files."""
+
+    n_rows: int = 0
+    n_failed: int = 0
+    n_lift_off: int = 0
+    errors: list = field(default_factory=list)     # (row, line, message), first 1000
+    files: list = field(default_factory=list)
+    top: object = None                              # the 10 highest-ranked rows
+    geometric: dict = field(default_factory=dict)   # comparison with the geometric rule
+
+
+MAX_LISTED_ERRORS = 1000
+
+
+def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=None,
+                    figure=None, exponent=DEFAULT_EXPONENT, chunk_rows=20_000, dask=False,
+                    scheduler=None, n_workers=2, progress=False, package="generated"):
+    """Screen and write the results; returns a :class:`ScreenReport`.
+
+    * ``out`` (.parquet): one row per irregularity (as :func:`screen` returns);
+    * ``cases_out`` (default ``<out stem>.cases.parquet``): one row per irregularity ×
+      vehicle × speed (:data:`CASE_COLUMNS`);
+    * ``csv=True``: CSV copies of both (``.csv`` next to them);
+    * ``geojson`` (default ``<out stem>.geojson`` when the survey has lon/lat, False for
+      none): a FeatureCollection of points with the per-irregularity columns;
+    * ``figure`` (a .png path, or None): load ratio against depth and width with the
+      geometric repair rule drawn.
+
+    The survey streams through in chunks: the per-case table is written chunk by chunk and
+    the per-irregularity table is ranked in a second pass over a temporary file, so memory
+    stays bounded by the chunk size (plus a few numbers per row for the ranking and the
+    figure). Every file is written under a temporary name in its folder and renamed only
+    when all of them are complete: they appear whole or not at all.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from dafgen.screening.io import AtomicFile
+
+    out = Path(out)
+    src, parts, spec = prepare(survey, fleet, exponent, chunk_rows, package)
+    stem = out.with_suffix("")
+    cases_out = Path(cases_out) if cases_out else Path(str(stem) + ".cases.parquet")
+    has_geo = spec.columns.lon is not None
+    if geojson is None:
+        geojson = Path(str(stem) + ".geojson") if has_geo else None
+    elif geojson is False:
+        geojson = None
+    else:
+        geojson = Path(geojson)
+        if not has_geo:
+            raise SurveyError(f"{src.name}: GeoJSON needs 'lon' and 'lat' columns")
+    targets = {"summary": out, "cases": cases_out}
+    if csv:
+        targets["summary_csv"] = out.with_suffix(".csv")
+        targets["cases_csv"] = cases_out.with_suffix(".csv")
+    if geojson is not None:
+        targets["geojson"] = geojson
+    if figure:
+        targets["figure"] = Path(figure)
+    names = [str(p.resolve()) for p in targets.values()]
+    if len(set(names)) != len(names):
+        raise ValueError("output files must all be different paths")
+    atomics = {k: AtomicFile(p) for k, p in targets.items()}
+    scratch = AtomicFile(out.with_name(f".{out.name}.unranked"))
+    tmp = {}
+    report = ScreenReport(n_rows=src.n_rows)
+    try:
+        for k, a in atomics.items():
+            tmp[k] = a.__enter__()
+        unranked = scratch.__enter__()
+        writers = {}
+        damage, depth, width, ratio, lift = [], [], [], [], []
+        for wide in iter_wide(src, parts, spec, dask=dask, scheduler=scheduler,
+                              n_workers=n_workers, progress=progress):
+            summ = summary_from_wide(wide)
+            cases = cases_from_wide(wide, spec.fleet)
+            _write_parquet(writers, "unranked", unranked, summ)
+            _write_parquet(writers, "cases", tmp["cases"], cases)
+            if csv:
+                _write_csv(writers, "cases_csv", tmp["cases_csv"], cases)
+            damage.append(summ["damage"].to_numpy(dtype=float))
+            d_si, w_si = _si_depth_width(summ, spec.columns)
+            depth.append(d_si)
+            width.append(w_si)
+            ratio.append(summ["worst_load_ratio"].to_numpy(dtype=float))
+            lift.append(summ["lift_off"].fillna(False).to_numpy(dtype=bool))
+            bad = wide["error"] != ""
+            report.n_failed += int(bad.sum())
+            lines = wide["line"].to_numpy() if "line" in wide.columns else None
+            for i in np.flatnonzero(bad.to_numpy()):
+                if len(report.errors) < MAX_LISTED_ERRORS:
+                    report.errors.append((int(wide["row"].iat[i]),
+                                          None if lines is None else int(lines[i]),
+                                          wide["error"].iat[i]))
+        if "unranked" not in writers:  # an empty survey: write the empty tables
+            from dafgen.screening.io import Part, read_part
+            wide = screen_chunk(read_part(src, Part(0, 0, 0)), spec)
+            _write_parquet(writers, "unranked", unranked, summary_from_wide(wide))
+            _write_parquet(writers, "cases", tmp["cases"], cases_from_wide(wide, spec.fleet))
+        for w in writers.values():
+            w.close()
+        writers.clear()
+        damage = np.concatenate(damage) if damage else np.zeros(0)
+        rank = rank_by_damage(damage)
+        lift = np.concatenate(lift) if lift else np.zeros(0, bool)
+        report.n_lift_off = int(lift.sum())
+        # second pass: rank, final Parquet / CSV / GeoJSON
+        geo_f = open(tmp["geojson"], "w") if "geojson" in tmp else None
+        try:
+            if geo_f:
+                geo_f.write('{"type": "FeatureCollection", "features": [\n')
+            first_feature = True
+            start = 0
+            top = []
+            f = pq.ParquetFile(unranked)
+            for batch in f.iter_batches(batch_size=chunk_rows):
+                summ = pa.Table.from_batches([batch]).to_pandas()
+                summ = insert_rank(summ, rank[start:start + len(summ)])
+                start += len(summ)
+                _write_parquet(writers, "summary", tmp["summary"], summ)
+                if csv:
+                    _write_csv(writers, "summary_csv", tmp["summary_csv"], summ)
+                if geo_f:
+                    first_feature = _write_features(geo_f, summ, spec.columns, first_feature)
+                top.append(summ[summ["rank"].fillna(10 ** 12) <= 10])
+            if geo_f:
+                geo_f.write("]}\n")
+        finally:
+            if geo_f:
+                geo_f.close()
+        if "summary" not in writers:
+            _write_parquet(writers, "summary", tmp["summary"],
+                           insert_rank(pq.read_table(unranked).to_pandas(), rank))
+        for w in writers.values():
+            w.close()
+        writers.clear()
+        import pandas as pd
+
+        report.top = (pd.concat(top).sort_values("rank") if top else None)
+        depth = np.concatenate(depth) if depth else np.zeros(0)
+        width = np.concatenate(width) if width else np.zeros(0)
+        ratio = np.concatenate(ratio) if ratio else np.zeros(0)
+        report.geometric = geometric_comparison(depth, width, damage, rank)
+        if "figure" in tmp:
+            from dafgen.screening.plot import screening_figure
+
+            fig = screening_figure(depth, width, ratio, lift, title=Path(src.name).name)
+            fig.savefig(tmp["figure"], dpi=120, format="png")
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+    except BaseException as exc:
+        for w in writers.values():
+            try:
+                w.close()
+            except Exception:
+                pass
+        for a in atomics.values():
+            if a.tmp is not None:
+                a.__exit__(type(exc), exc, None)
+        if scratch.tmp is not None:
+            scratch.__exit__(type(exc), exc, None)
+        raise
+    for a in atomics.values():
+        a.__exit__(None, None, None)
+    scratch.__exit__(RuntimeError, None, None)  # the scratch file is removed, never kept
+    report.files = [str(p) for p in targets.values()]
+    return report
+
+
+def _si_depth_width(summ, cs):
+    return (summ[cs.depth].to_numpy(dtype=float) * cs.depth_scale,
+            summ[cs.width].to_numpy(dtype=float) * cs.width_scale)
+
+
+def geometric_comparison(depth, width, damage, rank):
+    """How the ranking by load differs from the geometric rule (depth ≥ 40 mm, width ≥ 200 mm).
+
+    With N_g = rows the rule selects: the share of the top N_g rows by damage that the rule
+    also selects, and how many rule-selected rows rank below N_g.
+    """
+    ok = np.isfinite(damage)
+    rule = ok & (depth >= GEOMETRIC_RULE[0]) & (width >= GEOMETRIC_RULE[1])
+    n_rule = int(rule.sum())
+    r = np.asarray(rank.to_numpy(dtype="float64", na_value=np.nan)) if hasattr(
+        rank, "to_numpy") else np.asarray(rank, float)
+    top = ok & (r <= n_rule)
+    both = int((top & rule).sum())
+    return {"computed": int(ok.sum()), "rule_selected": n_rule, "top_by_damage": int(top.sum()),
+            "both": both, "overlap": both / n_rule if n_rule else float("nan")}
+
+
+def _write_parquet(writers, key, path, frame):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if key not in writers:
+        table = pa.Table.from_pandas(frame, preserve_index=False)
+        writers[key] = pq.ParquetWriter(path, table.schema)
+        writers[key].write_table(table)
+        return
+    w = writers[key]
+    table = pa.Table.from_pandas(frame, schema=w.schema, preserve_index=False)
+    w.write_table(table)
+
+
+class _CsvWriter:
+    def __init__(self, path):
+        self.f = open(path, "w", newline="")
+        self.header = True
+
+    def write(self, frame):
+        frame.to_csv(self.f, index=False, header=self.header, lineterminator="\n")
+        self.header = False
+
+    def close(self):
+        self.f.close()
+
+
+def _write_csv(writers, key, path, frame):
+    if key not in writers:
+        writers[key] = _CsvWriter(path)
+    writers[key].write(frame)
+
+
+def _json_value(v):
+    import pandas as pd
+
+    if v is None or v is pd.NA:
+        return None
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_ | bool):
+        return bool(v)
+    if isinstance(v, str | int):
+        return v
+    try:
+        if pd.isna(v):
+            return None
+    except (TypeError, ValueError):
+        pass
+    return str(v)
+
+
+def _json_column(series):
+    """A column as a list of JSON-ready Python values (the rule of :func:`_json_value`),
+    vectorised for numeric and boolean columns."""
+    x = series.to_numpy()
+    if x.dtype.kind == "f":
+        return np.where(np.isfinite(x), x, None).tolist()
+    if x.dtype.kind in "iub":
+        return x.tolist()
+    return [_json_value(v) for v in x]
+
+
+def _write_features(f, summ, cs, first):
+    import json
+
+    cols = list(summ.columns)
+    lon = summ[cs.lon].to_numpy(dtype=float)
+    lat = summ[cs.lat].to_numpy(dtype=float)
+    values = [_json_column(summ[c]) for c in cols]
+    ok = (np.isfinite(lon) & np.isfinite(lat) & (np.abs(lon) <= 180) & (np.abs(lat) <= 90))
+    lon_l, lat_l, ok_l = lon.tolist(), lat.tolist(), ok.tolist()
+    dumps = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+    for i, rec in enumerate(zip(*values)):
+        geom = {"type": "Point", "coordinates": [lon_l[i], lat_l[i]]} if ok_l[i] else None
+        feat = {"type": "Feature", "geometry": geom, "properties": dict(zip(cols, rec))}
+        f.write(("" if first else ",\n") + dumps(feat))
+        first = False
+    return first

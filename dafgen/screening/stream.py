@@ -1,0 +1,143 @@
+"""The chunked run: the survey cut into parts, each part screened by
+:func:`~dafgen.screening.chunk.screen_chunk` in this process or on a Dask cluster, the
+results yielded in survey order (:func:`iter_wide`)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from dafgen.screening.chunk import ScreenSpec, screen_chunk
+from dafgen.screening.fleet import Fleet, load_fleet
+from dafgen.screening.survey import resolve_columns
+
+__all__ = ["prepare", "iter_wide", "CONNECT_TIMEOUT"]
+
+CONNECT_TIMEOUT = 30.0
+"""Seconds to wait for the scheduler given with ``scheduler=`` / ``--scheduler`` before the
+clear "cannot connect" error."""
+
+
+def prepare(survey, fleet, exponent, chunk_rows, package):
+    from dafgen.library import known_shapes
+    from dafgen.screening.io import open_survey, plan_parts
+
+    if not isinstance(fleet, Fleet):
+        fleet = load_fleet(fleet)
+    if not (isinstance(exponent, int | float) and math.isfinite(exponent) and exponent > 0):
+        raise ValueError(f"exponent must be a finite number > 0; got {exponent!r}")
+    src = open_survey(survey)
+    cols = resolve_columns(src.name, src.columns, fleet)
+    base = Path(src.name).resolve().parent if src.kind != "frame" else Path.cwd()
+    spec = ScreenSpec(cols, fleet, float(exponent), package, src.columns,
+                      tuple(known_shapes(package)), str(base))
+    parts = plan_parts(src, chunk_rows)
+    return src, parts, spec
+
+
+def iter_wide(src, parts, spec, *, dask=False, scheduler=None, n_workers=2, progress=False):
+    """Yield :func:`screen_chunk`'s output part by part, in survey order."""
+    from dafgen.screening.io import read_part
+
+    bar = _progress(src.n_rows, progress)
+    try:
+        if not dask:
+            # one BLAS thread, as on Dask workers (distributed starts them with
+            # OPENBLAS/OMP/MKL_NUM_THREADS=1): a threaded matrix product may round the last
+            # bit differently, and the two paths must agree exactly
+            from threadpoolctl import threadpool_limits
+
+            for part in parts:
+                with threadpool_limits(limits=1, user_api="blas"):
+                    wide = screen_chunk(read_part(src, part), spec)
+                bar.update(part.n_rows)
+                yield wide
+        else:
+            for part, wide in _iter_dask(src, parts, spec, scheduler, n_workers):
+                bar.update(part.n_rows)
+                yield wide
+    finally:
+        bar.close()
+
+
+def _progress(total, enabled):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="row", file=sys.stderr, disable=not enabled,
+                desc="screening", dynamic_ncols=True)
+
+
+class _ReadPart:
+    """Picklable partition reader for dask.dataframe.from_map."""
+
+    def __init__(self, src):
+        self.src = src
+
+    def __call__(self, part):
+        from dafgen.screening.io import read_part
+
+        return read_part(self.src, part)
+
+
+def _identity(frame):
+    return frame
+
+
+def _iter_dask(src, parts, spec, scheduler, n_workers):
+    import dask
+    import dask.dataframe as dd
+    from distributed import Client, LocalCluster
+
+    from dafgen.screening.io import Part, read_part
+
+    # Dask would turn text columns into its own string type; keep pandas' own so that the
+    # frames are the in-process ones exactly.
+    with dask.config.set({"dataframe.convert-string": False}):
+        yield from _iter_dask_inner(src, parts, spec, scheduler, n_workers, dd, Client,
+                                    LocalCluster, Part, read_part)
+
+
+def _iter_dask_inner(src, parts, spec, scheduler, n_workers, dd, Client, LocalCluster, Part,
+                     read_part):
+    import logging
+    from collections import deque
+
+    empty = read_part(src, Part(0, 0, 0)) if src.kind != "csv" else read_part(
+        src, Part(0, 0, 0, first_line=src.header_line + 1))
+    if src.kind == "frame":
+        ddf = dd.from_map(_identity, [read_part(src, p) for p in parts], meta=empty,
+                          enforce_metadata=False)
+    else:
+        ddf = dd.from_map(_ReadPart(src), parts, meta=empty, enforce_metadata=False)
+    meta = screen_chunk(empty, spec)
+    wide = ddf.map_partitions(screen_chunk, spec, meta=meta, enforce_metadata=False)
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None,
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    try:
+        nworkers = max(1, len(client.scheduler_info().get("workers", {})))
+        window = 2 * nworkers + 1
+        pending = deque()
+        nxt = 0
+        for i in range(len(parts)):
+            while nxt < len(parts) and nxt < i + window:
+                pending.append(client.compute(wide.partitions[nxt]))
+                nxt += 1
+            fut = pending.popleft()
+            result = fut.result()
+            fut.release()
+            yield parts[i], result
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
