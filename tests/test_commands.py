@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from dafgen import models
-from dafgen.cli import main
+from dafgen.cli import main, map_command
 from dafgen.cli import vehicle_commands as commands
 from dafgen.vehicle.simulation import simulate
 
@@ -180,7 +180,7 @@ def test_map_bad_grids_exit_2(capsys, tmp_path, grid, needle):
 
 
 def test_map_writes_png_with_progress(capsys, tmp_path, monkeypatch):
-    monkeypatch.setattr(commands, "_CHUNK_POINTS", 40)  # several chunks on a small grid
+    monkeypatch.setattr(map_command, "_CHUNK_POINTS", 40)  # several chunks on a small grid
     out_png = tmp_path / "map.png"
     code, out, err = run(capsys, "map", "--vehicle", "half-car", "--shape", "cosine",
                          "--widths", "0.2:3:12", "--speeds", "5:30:9", "--out", str(out_png))

@@ -7,8 +7,11 @@
 * ``dafgen forces | map | verify``: the vehicle runtime (:mod:`dafgen.cli.vehicle_commands`).
 
 Modules: ``main`` (the parser; a broken pipe ends quietly with status 141),
-``shape_commands`` (generate, shapes, new), ``vehicle_commands`` (forces, map, verify),
-``vehicle_file`` (TOML vehicles), ``screen_command`` (survey screening).
+``shape_commands`` (generate, shapes, new), ``vehicle_commands`` (registers forces, map,
+verify), ``forces_command``, ``map_command``, ``verify_command`` (one per command),
+``runtime_options`` (their shared options and set-up), ``screen_command`` (survey
+screening), ``vehicles_command`` (the built-in vehicles). TOML vehicles are read by
+:mod:`dafgen.vehicle.files`.
 
 Exit status: 0 success, 1 ``--check`` found stale files, 2 bad input.
 """
