@@ -283,7 +283,7 @@ def test_forces_table_sign_line_and_lift_off_warning(capsys):
     assert "positive when the tire UNLOADS" in out
     assert "event peak |F|" in out and "passage peak |F|" in out and "after peak |F|" in out
     assert "WARNING: lift-off" in out
-    assert err.startswith("warning: lift-off at contact(s) 1")
+    assert err.startswith("dafgen: warning: lift-off at contact(s) 1")
 
 
 def test_forces_without_static_load_and_with_a_given_one(capsys, tmp_path):

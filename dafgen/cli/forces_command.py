@@ -163,8 +163,8 @@ def _road_output(args, vehicle, label, road, source):
 def _lift_warning(data):
     lifted = [c["contact"] for c in data["contacts"] if c["lift_off"]]
     if lifted:
-        print(f"warning: lift-off at contact(s) {', '.join(map(str, lifted))}: the min wheel "
-              "load is < 0, outside the linear point-contact model", file=sys.stderr)
+        print(f"dafgen: warning: lift-off at contact(s) {', '.join(map(str, lifted))}: the "
+              "min wheel load is < 0, outside the linear point-contact model", file=sys.stderr)
 
 
 def _history_times(vehicle, res, n):
@@ -229,10 +229,7 @@ def _forces_body(args, vehicle, label, shape):
         print(json.dumps(data, indent=2))
     else:
         print(_forces_table(data))
-    lifted = [c["contact"] for c in data["contacts"] if c["lift_off"]]
-    if lifted:
-        print(f"warning: lift-off at contact(s) {', '.join(map(str, lifted))}: the min wheel "
-              "load is < 0, outside the linear point-contact model", file=sys.stderr)
+    _lift_warning(data)
     return 0
 
 

@@ -66,6 +66,27 @@ def register(subparsers):
 _CHUNK_POINTS = 20000  # grid points per chunk (the summed-force peak is ~25 µs per point)
 
 
+_OPEN_LINE = [False]  # a bar is drawn and its line not yet ended
+
+
+def progress_line_open(reset=True):
+    """True if a progress bar left stderr mid-line (so a message must start a new line).
+
+    Parameters
+    ----------
+    reset : bool
+        Forget the open line after asking (default True).
+
+    Returns
+    -------
+    bool
+    """
+    is_open = _OPEN_LINE[0]
+    if reset:
+        _OPEN_LINE[0] = False
+    return is_open
+
+
 class _Progress:
     """A one-line text progress bar on stderr, shown only when there is more than one chunk."""
 
@@ -93,6 +114,7 @@ class _Progress:
             n = 30 * self.done // self.total
             self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] "
                               f"{self.done}/{self.total} chunks")
+            _OPEN_LINE[0] = self.done != self.total
             if self.done == self.total:
                 self.stream.write("\n")
             self.stream.flush()
