@@ -16,6 +16,12 @@ screening), ``vehicles_command`` (the built-in vehicles). TOML vehicles are read
 Exit status: 0 success, 1 ``--check`` found stale files, 2 bad input.
 """
 
-from dafgen.cli.main import main, parser
+import sys
+
+try:
+    from dafgen.cli.main import main, parser
+except KeyboardInterrupt:  # Ctrl-C while the command's modules load: the same one line
+    sys.stderr.write("dafgen: interrupted\n")
+    raise SystemExit(130) from None
 
 __all__ = ["main", "parser"]
