@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import dafgen.vehicle.event as ev
+import dafgen.vehicle.event_phi as event_phi
 from dafgen import daf, models
 from dafgen.vehicle.event import WholeEvent, _phi_march, _phi_near
 
@@ -87,7 +88,7 @@ def test_failed_check_falls_back_to_phi_partial(monkeypatch):
     s, j = _segments(mod, 0.03, rng)
     case = np.zeros(s.size, dtype=int)
     ref = np.asarray(mod.phi_partial(np.repeat(gamma, s.size, axis=0), s[:, None]))
-    monkeypatch.setattr(ev, "_MARCH_TOL", 0.0)
+    monkeypatch.setattr(event_phi, "_MARCH_TOL", 0.0)  # (where _phi_march reads it)
     got = _phi_march(mod, gamma, case, s, j, np.asarray(mod.phi(gamma)))
     inner = (s != 0.0) & (s != 1.0)  # there the identities Φ(γ,0)=0, Φ(γ,1)=Φ(γ) are used
     assert np.array_equal(got[inner], ref[inner])

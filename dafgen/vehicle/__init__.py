@@ -4,11 +4,17 @@ road feature into forces.
 Modules (lower ones never import higher ones):
 
 * :mod:`~dafgen.vehicle.modal` (mode ordering), :mod:`~dafgen.vehicle.harmonics` (sums of
-  decaying harmonics, their exact extremes);
-* :mod:`~dafgen.vehicle.event` (the whole-event engine: the march over the features);
-* :mod:`~dafgen.vehicle.response` (``PotholeResponse``: amplitudes, phases, peaks, loads);
-* :mod:`~dafgen.vehicle.vehicle` (``Vehicle``), :mod:`~dafgen.vehicle.models` (built-ins),
-  :mod:`~dafgen.vehicle.files` (vehicle TOML files);
+  decaying harmonics, their exact extremes), :mod:`~dafgen.vehicle.peaks` (peaks of one
+  harmonic in closed form, of the summed force, undamped modes);
+* :mod:`~dafgen.vehicle.event_phi` (Φ along a feature: evaluated, marched, carried; the
+  non-finite guard), :mod:`~dafgen.vehicle.event_search` (the extremes search),
+  :mod:`~dafgen.vehicle.event` (the whole-event engine ``WholeEvent``: the pair terms),
+  :mod:`~dafgen.vehicle.event_combine` (window + after-passage extremes, the parallel search);
+* :mod:`~dafgen.vehicle.response` (``PotholeResponse``: amplitudes, phases, peaks, loads,
+  force histories);
+* :mod:`~dafgen.vehicle.inputs` (matrix and static-load rules), :mod:`~dafgen.vehicle.saved`
+  (.json/.npz), :mod:`~dafgen.vehicle.vehicle` (``Vehicle``), :mod:`~dafgen.vehicle.models`
+  (built-ins), :mod:`~dafgen.vehicle.files` (vehicle TOML files);
 * :mod:`~dafgen.vehicle.simulation` (``simulate``: the independent time integration).
 
 The public names load lazily (``from dafgen.vehicle import Vehicle``), so importing one

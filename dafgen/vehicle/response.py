@@ -31,10 +31,27 @@ from __future__ import annotations
 import numpy as np
 
 from dafgen.checks import finite_array, positive
+from dafgen.vehicle.event_combine import (  # noqa: F401  (re-exported: other wings import them)
+    MAX_EVENT_SAMPLES,
+    MIN_CASES_PER_WORKER,
+    TASK_CASES,
+    _check_event_samples,
+    _check_workers,
+    _combine_event_parallel,
+    _event_workers,
+    combine_event,
+)
 from dafgen.vehicle.harmonics import signed_extremes
+from dafgen.vehicle.peaks import (  # noqa: F401  (re-exported)
+    _UNDAMPED_TAIL,
+    _harmonic_peak_factored,
+    _harmonic_peak_modes,
+    _signed_extremes_any,
+    harmonic_peak,
+    total_peak,
+)
 
 __all__ = ["PotholeResponse", "harmonic_peak", "resolve_shape", "total_peak", "signed_extremes"]
-
 
 
 def resolve_shape(shape, need=("phi",)):
@@ -50,170 +67,6 @@ def resolve_shape(shape, need=("phi",)):
             f"{', '.join(need)}; {shape!r} lacks {', '.join(missing)}"
         )
     return shape
-
-
-_BLOCK = 131072  # harmonics per block in harmonic_peak (temporaries stay in L2 cache)
-
-
-def harmonic_peak(c, lam):
-    """max_{t ≥ 0} |Re{c e^{λt}}| in closed form, and the time where it occurs.
-
-    ``c`` [N] and ``lam`` [rad/s] broadcast; Re λ < 0. Returns (peak [N], t_peak [s]).
-    When ``lam`` is one value per mode along the last axis of ``c`` (the vehicle case) the
-    per-mode constants are computed once and ``c`` is processed in cache-sized blocks.
-    """
-    c = np.asarray(c, dtype=complex)
-    lam = np.asarray(lam, dtype=complex)
-    if lam.ndim <= 1 and c.ndim >= 1 and lam.size in (1, c.shape[-1]):
-        return _harmonic_peak_modes(c, np.broadcast_to(lam, c.shape[-1:]))
-    # general broadcasting: the same formulas, element by element (vectorized)
-    shape = np.broadcast_shapes(c.shape, lam.shape)
-    cb = np.broadcast_to(c, shape).reshape(-1)
-    lb = np.broadcast_to(lam, shape).reshape(-1)
-    flip = lb.imag < 0
-    cb = np.where(flip, cb.conj(), cb)
-    lb = np.where(flip, lb.conj(), lb)
-    omega = lb.imag
-    osc = omega > 0
-    inv_omega = np.where(osc, 1.0 / np.where(osc, omega, 1.0), 0.0)
-    ratio = np.where(osc, omega / np.abs(lb), 0.0)
-    w = cb * lb
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.fmax(0.5 * np.pi - np.arctan(w.imag / w.real), 0.0)
-    later = np.exp(lb.real * inv_omega * x) * np.abs(cb) * ratio
-    at0 = np.abs(cb.real)
-    use = later > at0
-    pk = np.maximum(later, at0)
-    tk = np.where(use, x * inv_omega, 0.0)
-    return pk.reshape(shape)[()], tk.reshape(shape)[()]
-
-
-def _harmonic_peak_modes(c, lam):
-    """harmonic_peak for c (..., p) with one λ per mode (p,)."""
-    flip = lam.imag < 0
-    # Re{c e^{λt}} = Re{c̄ e^{λ̄t}}: work with Im λ ≥ 0
-    lam = np.where(flip, lam.conj(), lam)
-    omega = lam.imag
-    osc = omega > 0
-    inv_omega = np.where(osc, 1.0 / np.where(osc, omega, 1.0), 0.0)
-    ratio = np.where(osc, omega / np.abs(lam), 0.0)  # sin θ, 0 for a real mode
-    kappa = lam.real * inv_omega  # α/ω: e^{α t*} = e^{κ ω t*}
-    shape = c.shape
-    p = shape[-1]
-    flat = c.reshape(-1, p)
-    n = flat.shape[0]
-    peak = np.empty((n, p))
-    when = np.empty((n, p))
-    rows = max(1, _BLOCK // p)
-    for s in range(0, n, rows):
-        # one mode at a time on contiguous columns: scalar constants, no inner-axis broadcast
-        cbT = flat[s:s + rows].T.copy()  # (p, rows)
-        pkT = np.empty(cbT.shape)
-        whT = np.empty(cbT.shape)
-        for k in range(p):
-            ck = cbT[k].conj() if flip[k] else cbT[k]
-            # extrema where d/dt Re{c e^{λt}} = Re{cλ e^{λt}} = 0: ωt + arg(cλ) = π/2 + kπ,
-            # so ω t* = (π/2 − arg(cλ)) mod π = π/2 − arctan(Im(cλ)/Re(cλ)) ∈ [0, π)
-            # (arctan gives arg mod π directly; Re(cλ) = 0 gives 0 or π, both right).
-            w = ck * lam[k]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                x = np.divide(w.imag, w.real)
-            np.arctan(x, out=x)
-            np.subtract(0.5 * np.pi, x, out=x)
-            np.fmax(x, 0.0, out=x)  # c = 0 gives NaN: make it 0 (then F ≡ 0)
-            later = np.multiply(x, kappa[k])
-            np.exp(later, out=later)
-            later *= np.abs(ck)
-            later *= ratio[k]
-            at0 = np.abs(ck.real)
-            np.maximum(later, at0, out=pkT[k])
-            np.multiply(x, inv_omega[k], out=whT[k])
-            whT[k] *= later > at0
-        peak[s:s + rows] = pkT.T
-        when[s:s + rows] = whT.T
-    return peak.reshape(shape)[()], when.reshape(shape)[()]
-
-
-def _harmonic_peak_factored(c, lam, G, want_time=True):
-    """harmonic_peak for c (..., m, p) of the form c[..., o, k] = G[o, k]·M[..., k] (a
-    vehicle whose modes are all simple: every contact's harmonic of mode k has the same
-    phase up to the constant arg G[o, k]), lam (p,) with Im λ ≥ 0.
-
-    The same closed form as :func:`_harmonic_peak_modes`, ω t* = (π/2 − arg(cλ)) mod π, with
-    arg(c_o λ) = arg(c_r λ) + arg G[o, k] − arg G[r, k] (r the contact with the largest
-    |G[·, k]|): one arctan per (point, mode) instead of one per (point, contact, mode). The
-    phases differ from the direct formula by rounding (~1e-16 rad). Returns (peak, time) or,
-    with ``want_time`` False, (peak, None)."""
-    omega = lam.imag
-    osc = omega > 0
-    inv_omega = np.where(osc, 1.0 / np.where(osc, omega, 1.0), 0.0)
-    ratio = np.where(osc, omega / np.abs(lam), 0.0)  # sin θ, 0 for a real mode
-    kappa = lam.real * inv_omega
-    shape = c.shape
-    m, p = shape[-2:]
-    flat = c.reshape(-1, m, p)
-    n = flat.shape[0]
-    ref = np.argmax(np.abs(G), axis=0)  # (p,)
-    dphi = np.angle(G) - np.angle(G[ref, np.arange(p)])[None, :]
-    A = np.mod(0.5 * np.pi - dphi, np.pi)  # (m, p) in [0, π)
-    # c_o = g_o·c_r with g_o = G[o, k]/G[r, k]: only the reference contact's values are read
-    # (a quarter of the block for the half-car's two contacts and four modes); |c_o| and
-    # Re c_o follow from them (exact for o = r, to rounding otherwise)
-    g_r = np.broadcast_to(G[ref, np.arange(p)][None, :], G.shape)
-    g = np.divide(G, g_r, out=np.zeros_like(G), where=g_r != 0)  # a mode no contact sees: 0
-    cols = np.arange(p)
-    peak = np.empty((n, m, p))
-    when = np.empty((n, m, p)) if want_time else None
-    rows = max(1, _BLOCK // (m * p))
-    for s in range(0, n, rows):
-        blk = flat[s:s + rows, ref, cols].T.copy()  # (p, rows): c_r per mode
-        r = blk.shape[-1]
-        pkT = np.empty((m, p, r))
-        whT = np.empty((m, p, r)) if want_time else None
-        y = np.empty(r)
-        b_l, b_0 = np.empty(r), np.empty(r)
-        b_w = np.empty(r, dtype=bool)
-        for k in range(p):
-            cr = blk[k]
-            w = cr * lam[k]
-            mag_r = np.abs(cr)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                th = np.divide(w.imag, w.real)
-            np.arctan(th, out=th)  # arg(c_r λ) mod π, in (−π/2, π/2); NaN where c = 0
-            # e^{κ x_o} = e^{κ A_o}·e^{−κ θ}·(e^{±κπ} where x_o wraps): one exponential per
-            # (point, mode); NaN where c = 0, where the peak is |Re c| = 0 (fmax below)
-            ek = np.multiply(th, -kappa[k])
-            np.exp(ek, out=ek)
-            for o in range(m):
-                np.subtract(A[o, k], th, out=y)  # in (−π/2, 3π/2): one wrap into [0, π)
-                later = np.multiply(ek, ratio[k] * np.exp(kappa[k] * A[o, k]), out=b_l)
-                if A[o, k] < 0.5 * np.pi:
-                    wrap = np.less(y, 0.0, out=b_w)
-                    np.add(y, np.pi, out=y, where=wrap)
-                    np.multiply(later, np.exp(kappa[k] * np.pi), out=later, where=wrap)
-                else:
-                    wrap = np.greater_equal(y, np.pi, out=b_w)
-                    np.subtract(y, np.pi, out=y, where=wrap)
-                    np.multiply(later, np.exp(-kappa[k] * np.pi), out=later, where=wrap)
-                if o == ref[k]:
-                    later *= mag_r
-                    at0 = np.abs(cr.real, out=b_0)
-                else:
-                    go = g[o, k]
-                    later *= mag_r
-                    later *= abs(go)
-                    at0 = np.multiply(cr.real, go.real, out=b_0)
-                    at0 -= go.imag * cr.imag
-                    np.abs(at0, out=at0)
-                np.fmax(later, at0, out=pkT[o, k])
-                if want_time:
-                    np.fmax(y, 0.0, out=y)  # (NaN where c = 0: time 0)
-                    np.multiply(y, inv_omega[k], out=whT[o, k])
-                    whT[o, k] *= later > at0
-        peak[s:s + rows] = pkT.transpose(2, 0, 1)
-        if want_time:
-            when[s:s + rows] = whT.transpose(2, 0, 1)
-    return peak.reshape(shape), (when.reshape(shape) if want_time else None)
 
 
 _MAX_TIME_SCALE = 1e12
@@ -246,28 +99,6 @@ def _check_time_scales(width, speed, axle_positions):
         f"speed v = {v_k:g} m/s is too small for width b = {b_k:g} m: the passage time "
         f"T_p = (b + l_m)/v must be ≤ {_MAX_TIME_SCALE:g} s (finite in floating point); "
         "use a realistic speed")
-
-
-MAX_EVENT_SAMPLES = 2e7
-"""Largest number of samples the whole-event search may need for one case (the engine takes
-8 per period of the fastest mode wherever a contact is on a feature, dafgen.vehicle.event): beyond
-it (e.g. a 0.5 m pothole at 1e-5 m/s) the case is refused instead of exhausting memory."""
-
-
-def _check_event_samples(w):
-    """Refuse a whole event whose on-feature sampling would exceed MAX_EVENT_SAMPLES."""
-    lam_max = float(np.max(np.abs(w.terms.lam)))
-    ev = w.event_times()
-    on_time = np.sum(np.diff(ev, axis=1), axis=1)  # upper bound of the on-feature time [s]
-    need = on_time * 8 * lam_max / (2 * np.pi)
-    k = int(np.argmax(need))
-    if need[k] > MAX_EVENT_SAMPLES:
-        raise ValueError(
-            f"the whole event of case {k} lasts {on_time[k]:.3g} s: searching it needs about "
-            f"{need[k]:.3g} samples (8 per period of the fastest mode, "
-            f"{lam_max / (2 * np.pi):.3g} Hz), more than MAX_EVENT_SAMPLES = "
-            f"{MAX_EVENT_SAMPLES:g}: the speed is too small for this "
-            "width (raise the speed; the after-passage harmonics are still available)")
 
 
 class PotholeResponse:
@@ -609,193 +440,3 @@ class PotholeResponse:
     def load_ratio(self):
         """max_load / static_load (the peak load ratio, impact factor), batch + (m,)."""
         return self.max_load / self._static()
-
-
-_UNDAMPED_TAIL = 1e-13
-"""With undamped and damped modes together, the damped part is followed until its envelope
-is below this fraction of |offset| + Σ|c| (then only the undamped sum bound remains)."""
-
-
-MIN_CASES_PER_WORKER = 2000
-"""Fewest cases per process of the parallel whole-event search (``workers=``): below it
-starting the processes costs more than it saves, and the search runs in this process."""
-
-
-TASK_CASES = 25_000
-"""Most cases per task of the parallel search (bounded memory per process)."""
-
-
-def _check_workers(workers):
-    """``workers``: None or 1 (this process), or an int ≥ 1 of processes for the whole-event
-    search of many cases."""
-    if workers is None:
-        return 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ValueError(f"workers must be an integer ≥ 1 (processes for the whole-event "
-                         f"search); got {workers!r}")
-    return int(workers)
-
-
-def _event_workers(workers, n_cases):
-    import multiprocessing
-
-    if workers <= 1 or n_cases is None or "fork" not in multiprocessing.get_all_start_methods():
-        return 1   # (without fork the search stays in this process)
-    return max(1, min(workers, n_cases // MIN_CASES_PER_WORKER))
-
-
-_FORK_JOBS = {}
-"""Results being searched in forked processes, by key: a forked process inherits them, so
-nothing (shape modules, roads, vehicles) has to be pickled; only the results come back."""
-
-
-def _fork_task(key, idx):
-    return _FORK_JOBS[key]._event_subset(idx)
-
-
-def _combine_event_parallel(res, workers):
-    """combine_event over the cases of ``res`` (a PotholeResponse or RoadResponse) in
-    ``workers`` forked processes: case k goes to task k mod T (T tasks of ≤ TASK_CASES
-    cases: the cost of a case grows with b/v, so contiguous chunks of a width × speed grid
-    would give one process most of the work), the tasks run as processes free up, and the
-    results are joined back in case order. Every case is searched by the same code as in
-    one process; the results agree to rounding (≤ 1e-13 relative: the search's internal
-    blocks depend on the batch)."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    n = int(np.prod(res.batch_shape))
-    tasks = max(workers, -(-n // TASK_CASES))
-    picks = [np.arange(k, n, tasks) for k in range(tasks)]
-    key = id(res)
-    _FORK_JOBS[key] = res
-    # one task per worker: this process takes the first itself (one fork fewer, its caches
-    # warm); more tasks than workers: all go to the pool, which balances them
-    here = tasks == workers
-    try:
-        ctx = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers - here, mp_context=ctx) as pool:
-            futs = [pool.submit(_fork_task, key, i) for i in picks[here:]]
-            first = [res._event_subset(picks[0])] if here else []
-            parts = first + [f.result() for f in futs]   # in task order
-    finally:
-        _FORK_JOBS.pop(key, None)
-    out = {}
-    for name in parts[0]:
-        first = parts[0][name]
-        arr = np.empty((n,) + first.shape[1:], dtype=first.dtype)
-        for i, part in zip(picks, parts):
-            arr[i] = part[name]
-        out[name] = arr
-    return out
-
-
-def combine_event(w):
-    """The whole-event extremes of an engine ``w`` (WholeEvent or ProfileEvent): the window
-    [0, T_end] from ``w.extremes()``, then the after-T_end harmonics, a dict of (N, m) arrays
-    (max/min [N] with _t [s from t = 0], _on, _after; passage_max/min with _t).
-
-    After T_end, |F − offset| ≤ Σ|c| (Re λ ≤ 0, τ ≥ 0): rows where offset ± Σ|c| cannot beat
-    the window's extreme keep it without a search; the others are searched with the window's
-    extremes as floors (only a better value must be exact)."""
-    ext = w.extremes()  # (undamped modes: stretches between contacts are finite)
-    c, off = w.after_terms()
-    N, m, p = c.shape
-    env = np.sum(np.abs(c), axis=-1)
-    need = ((off + env) > ext["window_max"]) | ((off - env) < ext["window_min"])
-    fmax, fmin = np.full(N * m, -np.inf), np.full(N * m, np.inf)
-    tmax, tmin = np.zeros(N * m), np.zeros(N * m)
-    rows = np.flatnonzero(need.ravel())
-    if rows.size:
-        found = _signed_extremes_any(
-            c.reshape(-1, p)[rows], w.terms.lam, off.reshape(-1)[rows],
-            floor_hi=ext["window_max"].reshape(-1)[rows],
-            floor_lo=ext["window_min"].reshape(-1)[rows])
-        fmax[rows], tmax[rows], fmin[rows], tmin[rows] = found
-    t_end = w.end_time()[:, None]
-    after = dict(max=fmax.reshape(N, m), max_t=tmax.reshape(N, m) + t_end,
-                 min=fmin.reshape(N, m), min_t=tmin.reshape(N, m) + t_end)
-    r = {}
-    for name, better in (("max", np.greater), ("min", np.less)):
-        win, win_t = ext["window_" + name], ext["window_" + name + "_t"]
-        use_after = better(after[name], win)
-        r[name] = np.where(use_after, after[name], win)
-        r[name + "_t"] = np.where(use_after, after[name + "_t"], win_t)
-        r[name + "_on"] = np.where(use_after, -1, ext["window_" + name + "_on"])
-        r[name + "_after"] = use_after
-        r["passage_" + name] = ext["passage_" + name]
-        r["passage_" + name + "_t"] = ext["passage_" + name + "_t"]
-    return r
-
-
-def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
-    """signed_extremes, extended to undamped (Re λ = 0) modes over the infinite horizon.
-    ``floor_hi``, ``floor_lo``: as in :func:`dafgen.vehicle.harmonics.signed_extremes`.
-
-    With undamped modes only, the sum never decays and its sup over t ≥ 0 is the **sum
-    bound**: fmax = offset + Σ_j |c_j|, fmin = offset − Σ_j |c_j|, time inf: approached as
-    t → ∞ (not attained) when the undamped frequencies are rationally independent
-    (Kronecker: the phases come arbitrarily close to alignment), an upper bound in every
-    case. With a single mode it is exact and attained (harmonic_peak gives the time).
-
-    With undamped AND damped modes, the whole sum is searched on 0 ≤ τ ≤ τ* by
-    signed_extremes (finite horizon), τ* the time at which the damped envelope Σ_d |c_d|
-    e^{α_d τ} has fallen below _UNDAMPED_TAIL·(|offset| + Σ|c|); beyond τ* the sup is at most
-    offset + Σ_undamped |c| + that envelope, and that bound is approached as t → ∞ under
-    the same condition as above. The larger of the two (time inf for the bound) is returned,
-    so the result is the supremum to ≤ 1e-13 relative (an upper bound within that if the
-    frequencies are rationally dependent).
-    """
-    lam = np.asarray(lam, dtype=complex)
-    N, p = c.shape
-    off = np.zeros(N) if offset is None else np.asarray(offset, dtype=float).reshape(N)
-    if np.any(lam.real > 0):
-        raise ValueError("every eigenvalue must have Re λ ≤ 0 (a growing mode has no peak)")
-    if np.all(lam.real < 0):
-        return signed_extremes(c, lam, off, floor_hi=floor_hi, floor_lo=floor_lo)
-    if p == 1:
-        pk, tk = harmonic_peak(c, lam)
-        pk, tk = pk.reshape(N), tk.reshape(N)
-        return off + pk, tk, off - pk, tk + np.pi / abs(lam[0].imag)
-    und = lam.real == 0
-    absc = np.abs(c)
-    inf = np.full(N, np.inf)
-    if np.all(und):
-        bound = np.sum(absc, axis=1)
-        return off + bound, inf, off - bound, inf
-    ad = -lam.real[~und]  # > 0
-    cd = absc[:, ~und]
-    scale = np.abs(off) + np.sum(absc, axis=1)
-    with np.errstate(divide="ignore"):
-        tk = np.log(np.maximum(cd * ad.size / np.maximum(_UNDAMPED_TAIL * scale, 1e-300)[:, None],
-                               1.0)) / ad
-    tau_star = np.max(tk, axis=1)
-    need = float(np.max(tau_star)) * 16 * float(np.max(np.abs(lam))) / (2 * np.pi)
-    if need > 2e7:
-        raise ValueError(
-            f"an undamped mode next to a lightly damped one (slowest decay Re λ = "
-            f"{-float(np.min(ad)):.3g} 1/s): the damped part must be followed for "
-            f"{float(np.max(tau_star)):.3g} s ({need:.3g} samples) before only the undamped "
-            "sum bound remains; refused rather than returning a bound as the peak")
-    fmax, tmax, fmin, tmin = signed_extremes(c, lam, off, tau_max=tau_star,
-                                             floor_hi=floor_hi, floor_lo=floor_lo)
-    tail = np.sum(absc[:, und], axis=1) + np.sum(
-        cd * np.exp(-ad * tau_star[:, None]), axis=1)
-    hi, lo = off + tail, off - tail
-    use_hi, use_lo = hi > fmax, lo < fmin
-    return (np.where(use_hi, hi, fmax), np.where(use_hi, inf, tmax),
-            np.where(use_lo, lo, fmin), np.where(use_lo, inf, tmin))
-
-
-def total_peak(c, lam, chunk=None):
-    """max_{t ≥ 0} |Re Σ_j c_j e^{λ_j t}| per row of ``c`` (N, p); returns (value, time).
-
-    The larger of the signed extremes of :func:`dafgen.vehicle.harmonics.signed_extremes`. A vehicle
-    with undamped modes only (Re λ = 0) gets the sum bound Σ|c_j| with time inf, one with
-    undamped and damped modes the larger of the searched early extreme and the undamped
-    sum bound (see _signed_extremes_any); one undamped mode alone: its amplitude, attained.
-    """
-    del chunk
-    fmax, tmax, fmin, tmin = _signed_extremes_any(np.asarray(c, dtype=complex), lam)
-    use_max = fmax >= -fmin
-    return np.where(use_max, fmax, -fmin), np.where(use_max, tmax, tmin)

@@ -22,12 +22,10 @@ taken before any magnitude. Modes are ordered by increasing damped frequency |Im
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 
 from dafgen.checks import check_axle_positions, check_shape, finite_array, positive
+from dafgen.vehicle.inputs import _check_symmetric, _static_load
 from dafgen.vehicle.modal import group_equal, mode_order
 
 __all__ = ["Vehicle", "STANDARD_GRAVITY"]
@@ -549,85 +547,42 @@ class Vehicle:
 
     # ------------------------------------------------------------------ save / load
     def _state(self):
-        d = dict(
-            format="dafgen.Vehicle/1",
-            axle_positions=self._l.tolist(),
-            repeat_rtol=self._repeat_rtol,
-            multiplicity=self._multiplicity.tolist(),
-            vector_eigenvalues=_cplx(self._lam_vec),
-            G=_cplx(self._G),
-            D_contact=_cplx(self._Dvec),
-        )
-        if self._D2 is not None:
-            d["D2_contact"] = _cplx(self._D2)
-        if self._static is not None:
-            d["static_load"] = self._static.tolist()
-        if self._matrices is None:
-            d["K_int"] = self._K_int.tolist()
-            d["C_int"] = self._C_int.tolist()
-        if self._matrices is not None:
-            d["max_condition"] = self._max_condition
-            d["matrices"] = {k: v.tolist() for k, v in self._matrices.items()}
-        return d
+        from dafgen.vehicle.saved import vehicle_state
+
+        return vehicle_state(self)
 
     def save(self, path):
         """Write the vehicle to ``path``: ``.json`` (text) or ``.npz`` (binary).
 
         Both keep the matrices (if any) and the modal data exactly, so a loaded vehicle gives
         bit-identical forces without re-solving the eigenproblem.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write; its suffix chooses the format (ValueError for another).
         """
-        path = Path(path)
-        state = self._state()
-        if path.suffix == ".json":
-            path.write_text(json.dumps(state, indent=1))
-        elif path.suffix == ".npz":
-            np.savez(path, state=np.array(json.dumps(state)))
-        else:
-            raise ValueError(f"unknown vehicle file type {path.suffix!r}: use .json or .npz")
+        from dafgen.vehicle.saved import save_vehicle
+
+        save_vehicle(self, path)
 
     @classmethod
     def load(cls, path):
-        """Read a vehicle written by :meth:`save` (.json or .npz)."""
-        path = Path(path)
-        if path.suffix == ".json":
-            state = json.loads(path.read_text())
-        elif path.suffix == ".npz":
-            with np.load(path, allow_pickle=False) as f:
-                state = json.loads(str(f["state"]))
-        else:
-            raise ValueError(f"unknown vehicle file type {path.suffix!r}: use .json or .npz")
-        if state.get("format") != "dafgen.Vehicle/1":
-            raise ValueError(
-                f"{path} is not a dafgen vehicle file (format {state.get('format')!r})")
-        obj = cls.__new__(cls)
-        obj._l = np.array(state["axle_positions"], dtype=float)
-        obj._repeat_rtol = state["repeat_rtol"]
-        mats = state.get("matrices")
-        if mats is None:
-            obj._matrices = None
-            obj._K_int = np.array(state["K_int"], float) if "K_int" in state else None
-            obj._C_int = np.array(state["C_int"], float) if "C_int" in state else None
-            obj._K = obj._C = obj._A = None
-            obj._max_condition = np.inf
-        else:
-            obj._matrices = {k: np.array(v, dtype=float) for k, v in mats.items()}
-            mm = obj._matrices
-            S = mm["contact"]
-            obj._K = mm["K_free"] + S.T @ mm["K_int"] @ S
-            obj._C = mm["C_free"] + S.T @ mm["C_int"] @ S
-            obj._max_condition = state["max_condition"]
-            n = mm["M"].shape[0]
-            Minv = np.linalg.inv(mm["M"])
-            obj._A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ obj._K, -Minv @ obj._C]])
-        obj._phi_state = obj._psi_state = None
-        D2 = _uncplx(state["D2_contact"]) if "D2_contact" in state else None
-        if D2 is not None and mats is None and obj._K_int is None:
-            D2 = None
-        obj._set_modal(_uncplx(state["vector_eigenvalues"]), _uncplx(state["G"]),
-                       _uncplx(state["D_contact"]), state["multiplicity"], D2=D2)
-        sl = state.get("static_load")
-        obj._static = None if sl is None else np.array(sl, dtype=float)
-        return obj
+        """Read a vehicle written by :meth:`save` (.json or .npz).
+
+        Parameters
+        ----------
+        path : str or Path
+            A file written by :meth:`save`.
+
+        Returns
+        -------
+        Vehicle
+            The vehicle, with the saved matrices and modal data.
+        """
+        from dafgen.vehicle.saved import load_vehicle_state
+
+        return load_vehicle_state(cls, path)
 
     # ------------------------------------------------------------------ matrices
     @property
@@ -654,72 +609,3 @@ class Vehicle:
                 + (f", ×{self._multiplicity[j]}" if self._multiplicity[j] > 1 else "")
             )
         return "\n".join(rows)
-
-
-def _check_symmetric(name, X):
-    """Refuse a non-symmetric matrix (rule: |X − Xᵀ| ≤ 1e-12·max|X| entrywise)."""
-    scale = float(np.max(np.abs(X))) if X.size else 0.0
-    asym = float(np.max(np.abs(X - X.T))) if X.size else 0.0
-    if asym > 1e-12 * scale:
-        i, j = np.unravel_index(np.argmax(np.abs(X - X.T)), X.shape)
-        why = {"M": "kinetic energy ½żᵀMż", "K": "a potential energy ½zᵀKz",
-               "C": "a dissipation function ½żᵀCż", "K_int": "tire springs",
-               "C_int": "tire dampers"}[name]
-        raise ValueError(
-            f"{name} must be symmetric{' positive definite' if name == 'M' else ''} ({why}, "
-            f"Eq. 1); {name}[{i}, {j}] = {X[i, j]:.6g} but "
-            f"{name}[{j}, {i}] = {X[j, i]:.6g} (rule: |{name} − {name}ᵀ| ≤ 1e-12·max|{name}|)")
-
-
-def _cplx(a):
-    a = np.asarray(a, dtype=complex)
-    return {"re": a.real.tolist(), "im": a.imag.tolist()}
-
-
-def _uncplx(d):
-    return np.array(d["re"], dtype=float) + 1j * np.array(d["im"], dtype=float)
-
-
-def _static_load(static_load, vertical_dofs, g, m, M, K_free, C_free, K, S, K_int):
-    """Validated static wheel loads (m,) [N] (positive pressing on the road), or None."""
-    if static_load is None:
-        if vertical_dofs is not None:
-            raise ValueError('vertical_dofs is used only with static_load="gravity"')
-        return None
-    if isinstance(static_load, str):
-        if static_load != "gravity":
-            raise ValueError(f'static_load must be None, {m} loads [N] or "gravity"; got '
-                             f"{static_load!r}")
-        if vertical_dofs is None:
-            raise ValueError('static_load="gravity" needs vertical_dofs: the indices of the '
-                             "DOFs that are vertical translations (e.g. [0, 1] for a "
-                             "quarter-car's body and axle)")
-        n = M.shape[0]
-        idx = np.asarray(vertical_dofs)
-        if (idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer)
-                or np.any(idx < 0) or np.any(idx >= n) or np.unique(idx).size != idx.size):
-            raise ValueError(f"vertical_dofs must be distinct DOF indices in 0..{n - 1}; got "
-                             f"{list(np.atleast_1d(vertical_dofs))}")
-        gval = float(g)
-        if not (np.isfinite(gval) and gval > 0):
-            raise ValueError(f"g must be a finite acceleration > 0 m/s²; got {g!r}")
-        u = np.zeros(n)
-        u[idx] = 1.0
-        for name, mat in (("K", K_free), ("C", C_free)):
-            sc = max(np.max(np.abs(mat)), np.finfo(float).tiny)
-            if np.max(np.abs(mat @ u)) > 1e-9 * sc:
-                raise ValueError(
-                    f"vertical_dofs {idx.tolist()} do not describe a rigid vertical lift of the "
-                    f"free-free vehicle: {name}·u ≠ 0 (u = 1 on those DOFs); list every "
-                    "vertical translation DOF, and no rotation")
-        z_s = np.linalg.solve(K, -gval * (M @ u))
-        load = -(K_int @ (S @ z_s))
-    else:
-        load = np.atleast_1d(np.array(static_load, dtype=float))
-        if load.shape != (m,):
-            raise ValueError(f"static_load must have one entry per contact (m = {m}) [N]; got "
-                             f"shape {load.shape}")
-    if not np.all(np.isfinite(load)) or np.any(load <= 0):
-        raise ValueError(f"static_load must be finite and > 0 N per contact (positive presses "
-                         f"on the road); got {load.tolist()}")
-    return load

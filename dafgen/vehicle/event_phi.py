@@ -1,0 +1,220 @@
+"""Φ(γ, s) along a feature for the whole-event engine (:mod:`dafgen.vehicle.event`).
+
+Every on-feature value of the partial DAF Φ(γ, s) = γ ∫₀^s e^{γ(s−ξ)} r̃(ξ) dξ that the
+engine uses comes from here: evaluated by the shape's ``phi_partial`` (:func:`_phi_shared`,
+:func:`_phi_exact`), MARCHED along a segment of uniform samples with the exact propagator
+e^{γδ} and Gauss–Legendre increments (:func:`_phi_march`, checked against ``phi_partial``
+on every segment) or carried over a fraction of a step (:func:`_phi_near`, the refinement
+iterates). γ = λ b/v is per case and mode (n, p); s is the fraction of the feature crossed
+(0 at its start, 1 at its end); results are (n, p) complex arrays. Also the small helpers
+the engines share: :func:`_snap` (s onto a piece's ends), :func:`_second_derivative` (r̃″ by
+differences of ``slope``) and :func:`_re_matmul` (Re(q Gᵀ)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_EDGE = 1e-15  # slope is evaluated this far inside a piece (one-sided limits)
+# Gauss–Legendre rule on [0, 1] for the increments of the marched Φ (see _phi_march)
+_GL_M = 6
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_M)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+_GL_1X = 1.0 - _GL_X
+_MARCH_TOL = 1e-12  # marched Φ against phi_partial at a segment's middle and end
+
+
+_SHARE_TOL = 1e-9  # s values of one case closer than this share one Φ evaluation
+
+
+def _phi_shared(mod, gamma, case, s, share):
+    """Φ(γ_case, s) for samples (case (n,), s (n,)) → (n, p), by ``mod.phi_partial``.
+
+    With ``share`` (several contacts on the feature: a vehicle's contacts cross the same s
+    at different times, so the samples of its axles repeat the same s up to rounding) the
+    s values of one case within ``_SHARE_TOL`` of each other take ONE evaluation at a
+    representative s_r, carried to s by the exact ODE ∂Φ/∂s = γ(Φ + r̃) to first order:
+    Φ(s) = Φ(s_r) + (s − s_r)·γ(Φ(s_r) + r̃(s_r)) + O(|γ|²δ²(|Φ| + |r̃|) + |γ|δ²|r̃′|),
+    δ = |s − s_r| ≤ 1e-9 and in practice ~1e-14, so the remainder is below rounding. A
+    profile (cheap Φ, samples rarely shared) is evaluated directly."""
+    if not share or hasattr(mod, "phi_nodes") or s.size < 2:
+        return np.asarray(mod.phi_partial(gamma[case], s[:, None]), dtype=complex)
+    order = np.lexsort((s, case))
+    cs, ss = case[order], s[order]
+    new = np.r_[True, (cs[1:] != cs[:-1]) | (np.diff(ss) > _SHARE_TOL)]
+    if new.all():
+        return np.asarray(mod.phi_partial(gamma[case], s[:, None]), dtype=complex)
+    grp = np.cumsum(new) - 1
+    rep = order[new]  # one sample per group
+    Phi_r = np.asarray(mod.phi_partial(gamma[case[rep]], s[rep][:, None]), dtype=complex)
+    r_r = np.asarray(mod.shape(s[rep]), dtype=float)
+    out = np.empty((s.size, Phi_r.shape[1]), dtype=complex)
+    g = grp
+    delta = ss - s[rep][g]
+    corr = Phi_r[g] + (delta[:, None] * gamma[cs]) * (Phi_r[g] + r_r[g][:, None])
+    out[order] = corr
+    return out
+
+
+_SNAP = 1e-12  # s within this fraction of a piece's width from its end is that end
+
+
+def _snap(s, lo, hi):
+    """s clipped to its piece [lo, hi], and taken as the end itself within _SNAP·(hi − lo)
+    of it: a sample at an event time of its own contact (its entry, exit or a breakpoint) is
+    exactly at the end in exact arithmetic; (v·t − x0 − l)/b leaves ~1e-14 of rounding
+    (the half-car's exits: up to 2.1e-14), which would keep the axles' equal samples from
+    being recognised as equal (see _phi_march). Only for shapes with finite slopes at the
+    piece ends (the marched ones): near an unbounded slope (the circular arc's √ ends) a
+    shift of 1e-14 in s matters for the one-sided slope and the refinement there."""
+    s = np.clip(s, lo, hi)
+    tol = _SNAP * (hi - lo)
+    s = np.where(s - lo <= tol, lo, s)
+    return np.where(hi - s <= tol, hi, s)
+
+
+def _re_matmul(q, Gs):
+    """Re(q Gᵀ) for complex q (n, p) and Gs (2p, m) from WholeEvent._Gs, row by row
+    (dafgen.vehicle.harmonics.rows_matmul: einsum, no BLAS)."""
+    from dafgen.vehicle.harmonics import rows_matmul
+
+    return rows_matmul(np.ascontiguousarray(q, dtype=complex).view(float), Gs)
+
+
+def _phi_exact(mod, gamma_c, s, phi1_c, case=None):
+    """Φ(γ, s) (n, p) by ``phi_partial``, except Φ(γ, 0) = 0 and Φ(γ, 1) = Φ(γ) (``phi``, the
+    values ``phi1_c`` already computed; the generated modules guarantee both identities).
+    With ``case`` (n,), points of the same case at the same s (the end of one segment is the
+    start of the next) take one evaluation."""
+    out = np.zeros((s.size, gamma_c.shape[1]), dtype=complex)
+    one = s == 1.0
+    out[one] = phi1_c[one]
+    rest = np.flatnonzero((s != 0.0) & ~one)
+    if rest.size == 0:
+        return out
+    if case is not None and rest.size > 1:
+        o = rest[np.lexsort((s[rest], case[rest]))]
+        new = np.r_[True, (case[o][1:] != case[o][:-1]) | (s[o][1:] != s[o][:-1])]
+        if not new.all():
+            first = o[new]
+            vals = np.asarray(mod.phi_partial(gamma_c[first], s[first][:, None]))
+            out[o] = vals[np.cumsum(new) - 1]
+            return out
+    out[rest] = mod.phi_partial(gamma_c[rest], s[rest][:, None])
+    return out
+
+
+def _phi_march(mod, gamma, case, s, j, phi1):
+    """Φ(γ_case, s) (n, p) on whole segments of uniform samples (j = 0 … n1 in each, in
+    order, segment after segment; s clipped to the segment's piece of the shape), marched:
+
+        Φ(γ, s + δ) = e^{γδ} Φ(γ, s) + γδ ∫₀¹ e^{γδ(1−x)} r̃(s + δx) dx,
+
+    the integral by the _GL_M-point Gauss–Legendre rule (nodes strictly inside the step, so
+    only the piece's own smooth values are used). The first sample takes ``phi_partial``;
+    |e^{γδ}| ≤ 1 (Re γ ≤ 0), so the error of each increment is carried, not amplified. The
+    sampling step has |λ|h ≤ 2π/8 for the fastest mode and δ ≤ 1/7 of the width. The
+    M-point rule's remainder is (M!)⁴/((2M+1)((2M)!)³)·δ^{2M+1}·|f^{(2M)}| for the integrand
+    f(u) = γe^{γ(δ−u)}r̃(s+u), about (M!)⁴/((2M+1)((2M)!)³)·(|γδ| + δρ)^{2M} relative, ρ the
+    shape's rate of variation: for M = 6 and the worst step of a cosine (|γδ| = π/4,
+    δρ = 2π/7) 1e-13, and measured ≤ 1.6e-13 of max|Φ| on every library shape over
+    |γ| 1e-6 … 2e3 (tests/test_event_march.py; 8 points give 4e-14, phi_partial's own
+    level, for 4/3 of the cost). This is CHECKED on every
+    segment: the marched values at its middle and last sample are compared with
+    ``phi_partial`` there and must agree to _MARCH_TOL of the segment's largest |Φ| (per
+    mode); a segment that fails is evaluated by ``phi_partial`` at every sample. The middle
+    and last samples keep the ``phi_partial`` values.
+
+    Segments of the same case with the same first and last s and the same count (the axles
+    of a vehicle crossing one feature one after the other: the same γ and the same s grid)
+    are marched once and the values copied: Φ depends on (γ, s) only."""
+    n = s.size
+    starts = np.flatnonzero(j == 0)
+    ends = np.r_[starts[1:], n] - 1
+    n1 = ends - starts
+    if n < 8 or np.any(n1 < 4):  # (a sampling pass has at least 8 samples per segment)
+        return np.asarray(mod.phi_partial(gamma[case], s[:, None]), dtype=complex)
+    if starts.size > 1:
+        cs, s0, s1 = case[starts], s[starts], s[ends]
+        o = np.lexsort((n1, s1, s0, cs))
+        new = np.r_[True, (cs[o][1:] != cs[o][:-1]) | (s0[o][1:] != s0[o][:-1])
+                    | (s1[o][1:] != s1[o][:-1]) | (n1[o][1:] != n1[o][:-1])]
+        if not new.all():
+            rep = np.empty(starts.size, dtype=int)
+            rep[o] = o[new][np.cumsum(new) - 1]  # the representative segment of each
+            keep = np.unique(rep)
+            cnt = n1[keep] + 1
+            sub = np.concatenate([np.arange(starts[g], ends[g] + 1) for g in keep])
+            out_sub = _phi_march(mod, gamma, case[sub], s[sub], j[sub], phi1)
+            sub_start = np.r_[0, np.cumsum(cnt)[:-1]]
+            pos_of = np.empty(starts.size, dtype=int)
+            pos_of[keep] = sub_start
+            src_start = pos_of[rep]  # (G,) where each segment's values start in out_sub
+            seg = np.repeat(np.arange(starts.size), n1 + 1)
+            return out_sub[src_start[seg] + j]
+    gamma_c = gamma[case]
+    mids = starts + n1 // 2
+    G = starts.size
+    exact_at = np.concatenate([starts, mids, ends])
+    Pex = _phi_exact(mod, gamma_c[exact_at], s[exact_at], phi1[case[exact_at]],
+                     case[exact_at])
+    P0, Pmid, Pend = Pex[:G], Pex[G:2 * G], Pex[2 * G:]
+    s0 = s[starts]
+    delta = (s[ends] - s0) / n1
+    gam = gamma_c[starts]  # (G, p)
+    gd = gam * delta[:, None]
+    E = np.exp(gd)
+    W = gd[:, :, None] * _GL_W * np.exp(gd[:, :, None] * _GL_1X)  # (G, p, M)
+    p = gam.shape[1]
+    W = np.ascontiguousarray(np.concatenate([W.real, W.imag], axis=1).transpose(0, 2, 1))
+    grp = np.repeat(np.arange(G), n1 + 1)
+    nodes = s0[grp, None] + (j - 1.0)[:, None] * delta[grp, None] + _GL_X * delta[grp, None]
+    R = np.asarray(mod.shape(nodes), dtype=float)  # row of sample j: the step j−1 → j
+    order = np.argsort(-n1, kind="stable")
+    st, n1s, Es, Ws = starts[order], n1[order], E[order], W[order]
+    out = np.empty((n, p), dtype=complex)
+    cur = P0[order]
+    out[st] = cur
+    neg = -n1s
+    for jj in range(1, int(n1s[0]) + 1):
+        na = int(np.searchsorted(neg, -jj, side="right"))
+        idx = st[:na] + jj
+        inc = np.einsum("am,amk->ak", R[idx], Ws[:na])  # (na, 2p): real parts, imaginary
+        cur = Es[:na] * cur[:na]
+        cur.real += inc[:, :p]
+        cur.imag += inc[:, p:]
+        out[idx] = cur
+    scale = np.maximum.reduceat(np.abs(out), starts, axis=0)
+    scale = np.maximum(scale, np.maximum(np.abs(Pmid), np.abs(Pend)))
+    err = np.maximum(np.abs(out[mids] - Pmid), np.abs(out[ends] - Pend))
+    bad = np.flatnonzero(np.any(err > _MARCH_TOL * scale, axis=1))
+    out[mids] = Pmid
+    out[ends] = Pend
+    if bad.size:
+        rows = np.concatenate([np.arange(starts[g], ends[g] + 1) for g in bad])
+        out[rows] = mod.phi_partial(gamma_c[rows], s[rows][:, None])
+    return out
+
+
+def _phi_near(mod, gamma_c, Phi0, s0, s):
+    """Φ(γ, s) (n, p) from Φ0 = Φ(γ, s0) at a point s0 within one sampling step of s (the
+    same piece of the shape): Φ(s) = e^{γd}Φ0 + γd ∫₀¹ e^{γd(1−x)} r̃(s0 + dx) dx, d = s − s0,
+    by the Gauss–Legendre rule of _phi_march on a sub-interval of a step it was checked on."""
+    d = s - s0
+    gd = gamma_c * d[:, None]
+    R = np.asarray(mod.shape(s0[:, None] + d[:, None] * _GL_X), dtype=float) * _GL_W
+    out = np.exp(gd) * Phi0
+    out += gd * np.einsum("nm,npm->np", R, np.exp(gd[:, :, None] * _GL_1X))
+    return out
+
+
+
+def _second_derivative(mod, s, lo, hi):
+    """r̃″(s) by central differences of slope inside the piece [lo, hi] (one-sided at ends)."""
+    d = 1e-5 * (hi - lo)
+    sa = np.clip(s - d, lo + _EDGE, hi - _EDGE)
+    sb = np.clip(s + d, lo + _EDGE, hi - _EDGE)
+    sb = np.where(sb - sa < d, np.minimum(sa + 2 * d, hi - _EDGE), sb)
+    sa = np.where(sb - sa < d, np.maximum(sb - 2 * d, lo + _EDGE), sa)
+    return (np.asarray(mod.slope(sb), float) - np.asarray(mod.slope(sa), float)) / (sb - sa)
