@@ -177,6 +177,9 @@ def _print_summary(args, r):
             print("geometric rule (≥ 40 mm deep and ≥ 200 mm wide) selects no row")
     print()
     print("wrote    " + ", ".join(r.files))
+    if r.removed:
+        print("removed  " + ", ".join(r.removed) + " (left by an earlier run into the same "
+              "output name, not written by this one)")
 
 
 def _depth_width_mm(top):

@@ -48,6 +48,7 @@ class ScreenSpec:
     survey_columns: tuple = ()
     known_shapes: tuple = field(default_factory=tuple)
     base_dir: str = "."      # profile files in the shape column are relative to it
+    output_paths: tuple = ()  # files the run writes: a profile file among them is refused
 
 
 # ============================================================================ one chunk
@@ -144,7 +145,7 @@ def screen_chunk(df, spec):
         for i in np.flatnonzero(is_prof):
             key = shape[i]
             if key not in profiles:
-                profiles[key] = _read_profile(spec.base_dir, key)
+                profiles[key] = _read_profile(spec.base_dir, key, spec.output_paths)
             if isinstance(profiles[key], str):
                 errs[i].append((cs.shape, key, profiles[key]))
     else:
@@ -307,11 +308,18 @@ _PAD = np.column_stack([np.linspace(0.11, 0.99, 9), np.full(9, 13.7)])
 
 
 
-def _read_profile(base, name):
-    """A dafgen.Profile, or the reason (a string) why the file cannot be used."""
+def _read_profile(base, name, outputs=()):
+    """A dafgen.Profile, or the reason (a string) why the file cannot be used; an
+    OutputError (the whole run stops, nothing written) when the file is also an output."""
+    from dafgen.outputs import OutputError, same_file
     from dafgen.road.profile import Profile
 
     path = Path(name) if Path(name).is_absolute() else Path(base) / name
+    for o in outputs:
+        if same_file(path, o):
+            raise OutputError(f"the output {o} is the profile file {path} named in the "
+                              "survey's shape column: an output never overwrites an input; "
+                              "choose another output name")
     if not path.is_file():
         return f"no such profile file ({path})"
     try:

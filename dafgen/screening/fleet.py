@@ -28,6 +28,8 @@ class FleetVehicle:
 
     ``speeds`` [m/s] is a tuple, or None when the speeds are the survey row's speed limit
     times ``spread``; ``speed_weights`` (sum 1) weight the speeds in the traffic damage.
+    ``model_path`` is the vehicle file read (None for a built-in model): an input file, which
+    no output may overwrite.
     """
 
     name: str
@@ -37,6 +39,7 @@ class FleetVehicle:
     speeds: tuple | None
     spread: tuple | None
     speed_weights: tuple
+    model_path: str | None = None
 
     @property
     def static_load(self):
@@ -72,6 +75,14 @@ class Fleet:
     @property
     def max_contacts(self):
         return max(v.n_contacts for v in self.vehicles)
+
+    def input_files(self):
+        """The files this fleet was read from: [(label, path)], the fleet file and every
+        vehicle file (none for a fleet built in Python from built-in models)."""
+        files = [] if self.source == "<fleet>" else [("the fleet file", self.source)]
+        files += [(f"the vehicle file of {v.name!r}", v.model_path) for v in self.vehicles
+                  if v.model_path is not None]
+        return files
 
 
 _FLEET_TOP = {"vehicle", "description"}
@@ -192,7 +203,11 @@ def _fleet_vehicle(where, base, i, e, names):
     if not isinstance(model, str) or not model:
         fail("model", "must be a built-in vehicle name or a vehicle TOML file", model)
     vehicle = _load_model(where, label, base, model)
-    return FleetVehicle(name, model, vehicle, float(share), speeds_t, spread_t, weights)
+    from dafgen.vehicle.files import BUILTINS
+
+    model_path = None if model in BUILTINS else str(base / model)
+    return FleetVehicle(name, model, vehicle, float(share), speeds_t, spread_t, weights,
+                        model_path)
 
 
 def _load_model(where, label, base, model):

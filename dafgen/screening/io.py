@@ -1,4 +1,4 @@
-"""Survey tables in row chunks, and whole-or-nothing output files, for :mod:`dafgen.screening.run`.
+"""Survey tables in row chunks, for :mod:`dafgen.screening.run`.
 
 Reading
 -------
@@ -19,19 +19,19 @@ CSV, the file's line numbers (column ``line``, 1-based), so that an error can na
 
 Writing
 -------
-:class:`AtomicFile` gives a temporary path in the destination folder and moves it into place
-with :func:`os.replace` only when everything was written: an output file appears complete or
-not at all.
+Output files go through :class:`dafgen.outputs.AtomicFile` (re-exported here): a locked
+temporary file in the destination folder, moved into place with :func:`os.replace` only when
+everything was written, so an output file appears complete or not at all.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from dafgen.outputs import AtomicFile  # noqa: F401  (re-exported; it lived here)
 
 __all__ = ["SurveyError", "SurveySource", "open_survey", "plan_parts", "read_part",
            "AtomicFile", "FIELD_COUNT"]
@@ -244,33 +244,3 @@ def read_part(src, part):
     df.insert(1, "line", np.asarray(lines, dtype=np.int64))
     df[FIELD_COUNT] = pd.Series(bad, dtype="str") if bad else pd.Series([], dtype="str")
     return df
-
-
-class AtomicFile:
-    """``with AtomicFile(path) as tmp:`` write to ``tmp``; it becomes ``path`` only on success."""
-
-    def __init__(self, path):
-        self.path = Path(path)
-        self.tmp = None
-
-    def __enter__(self):
-        folder = self.path.parent if str(self.path.parent) else Path(".")
-        if not folder.is_dir():
-            raise SurveyError(f"{self.path}: the output folder {folder} does not exist")
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{self.path.name}.", suffix=".tmp")
-        os.close(fd)
-        self.tmp = Path(tmp)
-        return self.tmp
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(self.tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary
-            os.replace(self.tmp, self.path)
-        else:
-            try:
-                self.tmp.unlink()
-            except FileNotFoundError:
-                pass
-        return False

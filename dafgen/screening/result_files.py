@@ -10,6 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
+from dafgen.outputs import (
+    AtomicFile,
+    OutputError,
+    check_output_folder,
+    refuse_overwriting_inputs,
+    remove_stale_temps,
+    same_file,
+)
 from dafgen.screening.chunk import (
     cases_from_wide,
     insert_rank,
@@ -21,7 +29,8 @@ from dafgen.screening.io import SurveyError
 from dafgen.screening.stream import iter_wide, prepare
 from dafgen.screening.survey import DEFAULT_EXPONENT, GEOMETRIC_RULE
 
-__all__ = ["screen_to_files", "ScreenReport", "geometric_comparison", "MAX_LISTED_ERRORS"]
+__all__ = ["screen_to_files", "ScreenReport", "geometric_comparison", "output_set",
+           "MAX_LISTED_ERRORS"]
 
 
 @dataclass
@@ -33,6 +42,8 @@ class ScreenReport:
     n_lift_off: int = 0
     errors: list = field(default_factory=list)     # (row, line, message), first 1000
     files: list = field(default_factory=list)
+    removed: list = field(default_factory=list)     # stale siblings removed (output_set)
+    removed_temps: list = field(default_factory=list)  # temp files of killed runs removed
     top: object = None                              # the 10 highest-ranked rows
     geometric: dict = field(default_factory=dict)   # comparison with the geometric rule
 
@@ -59,17 +70,102 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
     stays bounded by the chunk size (plus a few numbers per row for the ranking and the
     figure). Every file is written under a temporary name in its folder and renamed only
     when all of them are complete: they appear whole or not at all.
-    """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
 
-    from dafgen.screening.io import AtomicFile
+    Outputs never overwrite inputs: an output path that is the survey, the fleet file, one
+    of its vehicle files or a profile file named in the survey raises
+    :class:`dafgen.outputs.OutputError` before anything is written; so does a missing
+    output folder. Members of the output set of ``out`` that this run does not write
+    (:func:`output_set`: e.g. an old ``<stem>.geojson`` when the survey has no lon/lat, an
+    old ``<stem>.csv`` without ``csv=True``) are removed once the new files are in place and
+    listed in the report's ``removed``. Temporary files are removed on every exit path;
+    those left by killed runs are removed by the next run
+    (:func:`dafgen.outputs.remove_stale_temps`).
+    """
+    import dataclasses
 
     out = Path(out)
+    check_output_folder(out, "--out")
     src, parts, spec = prepare(survey, fleet, exponent, chunk_rows, package)
+    targets, siblings = output_set(out, cases_out=cases_out, csv=csv, geojson=geojson,
+                                   figure=figure, has_geo=spec.columns.lon is not None,
+                                   survey_name=src.name)
+    inputs = ([] if src.kind == "frame" else [("the survey", src.name)])
+    inputs += spec.fleet.input_files()
+    refuse_overwriting_inputs([(_LABELS[k], p) for k, p in targets.items()], inputs)
+    spec = dataclasses.replace(spec, output_paths=tuple(str(p) for p in targets.values()))
+    atomics = {k: AtomicFile(p) for k, p in targets.items()}
+    scratch = AtomicFile(out.with_name(f".{out.name}.unranked"))
+    report = ScreenReport(n_rows=src.n_rows)
+    writers = {}
+    try:
+        tmp = {k: a.open() for k, a in atomics.items()}
+        unranked = scratch.open()
+        _write_all(src, parts, spec, tmp, unranked, writers, report, csv=csv,
+                   chunk_rows=chunk_rows, dask=dask, scheduler=scheduler,
+                   n_workers=n_workers, progress=progress)
+        for a in atomics.values():
+            a.commit()
+        report.removed_temps = [t for a in (*atomics.values(), scratch)
+                                for t in a.removed_stale]
+    except BaseException:
+        for w in writers.values():
+            try:
+                w.close()
+            except Exception:
+                pass
+        for a in atomics.values():
+            a.discard()
+        raise
+    finally:
+        scratch.discard()  # the scratch file is removed, never kept
+    report.files = [str(p) for p in targets.values()]
+    protected = [p for _, p in inputs]
+    for p in siblings:  # the temporary files killed runs left for them, too
+        report.removed_temps += remove_stale_temps(p)
+    for p in siblings:
+        if p.exists() and not any(same_file(p, q) for q in protected):
+            try:
+                p.unlink()
+                report.removed.append(str(p))
+            except OSError:
+                pass
+    return report
+
+
+_LABELS = {"summary": "--out", "cases": "the per-case table",
+           "summary_csv": "the CSV copy", "cases_csv": "the per-case CSV copy",
+           "geojson": "the GeoJSON file", "figure": "the figure"}
+
+
+def output_set(out, *, cases_out=None, csv=False, geojson=None, figure=None, has_geo=False,
+               survey_name="<survey>"):
+    """The files a screening into ``out`` writes, and the siblings it removes.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The per-irregularity Parquet table, ``<stem>.parquet``.
+    cases_out, csv, geojson, figure
+        As for :func:`screen_to_files`.
+    has_geo : bool
+        The survey has lon/lat columns.
+    survey_name : str
+        For the message when GeoJSON is asked without lon/lat.
+
+    Returns
+    -------
+    targets : dict
+        key → path, keys among ``summary``, ``cases``, ``summary_csv``, ``cases_csv``,
+        ``geojson``, ``figure``.
+    siblings : list of pathlib.Path
+        The other members of the output set of ``out`` (``<stem>.cases.parquet``,
+        ``<stem>.csv``, ``<stem>.cases.csv``, ``<stem>.geojson``, ``<stem>.png``, and the
+        CSV copy of a custom ``cases_out``) that this run does not write: left from an
+        earlier run, they would not match the new results, so they are removed once the new
+        files are in place (never an input file of the run).
+    """
     stem = out.with_suffix("")
     cases_out = Path(cases_out) if cases_out else Path(str(stem) + ".cases.parquet")
-    has_geo = spec.columns.lon is not None
     if geojson is None:
         geojson = Path(str(stem) + ".geojson") if has_geo else None
     elif geojson is False:
@@ -77,7 +173,7 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
     else:
         geojson = Path(geojson)
         if not has_geo:
-            raise SurveyError(f"{src.name}: GeoJSON needs 'lon' and 'lat' columns")
+            raise SurveyError(f"{survey_name}: GeoJSON needs 'lon' and 'lat' columns")
     targets = {"summary": out, "cases": cases_out}
     if csv:
         targets["summary_csv"] = out.with_suffix(".csv")
@@ -86,115 +182,111 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
         targets["geojson"] = geojson
     if figure:
         targets["figure"] = Path(figure)
-    names = [str(p.resolve()) for p in targets.values()]
-    if len(set(names)) != len(names):
-        raise ValueError("output files must all be different paths")
-    atomics = {k: AtomicFile(p) for k, p in targets.items()}
-    scratch = AtomicFile(out.with_name(f".{out.name}.unranked"))
-    tmp = {}
-    report = ScreenReport(n_rows=src.n_rows)
+    keys = list(targets)
+    for i, k in enumerate(keys):
+        check_output_folder(targets[k], _LABELS[k])
+        for k2 in keys[:i]:
+            if same_file(targets[k], targets[k2]):
+                raise OutputError(f"{_LABELS[k]} {targets[k]} is also {_LABELS[k2]}: output "
+                                  "files must all be different paths")
+    family = [Path(str(stem) + ".cases.parquet"), out.with_suffix(".csv"),
+              Path(str(stem) + ".cases.csv"), Path(str(stem) + ".geojson"),
+              out.with_suffix(".png"), cases_out.with_suffix(".csv")]
+    siblings = []
+    for p in family:
+        if not any(same_file(p, t) for t in targets.values()) and p not in siblings:
+            siblings.append(p)
+    return targets, siblings
+
+
+def _write_all(src, parts, spec, tmp, unranked, writers, report, *, csv, chunk_rows, dask,
+               scheduler, n_workers, progress):
+    """Both passes of :func:`screen_to_files` into the temporary files ``tmp``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    damage, depth, width, ratio, lift = [], [], [], [], []
+    for wide in iter_wide(src, parts, spec, dask=dask, scheduler=scheduler,
+                          n_workers=n_workers, progress=progress):
+        summ = summary_from_wide(wide)
+        cases = cases_from_wide(wide, spec.fleet)
+        _write_parquet(writers, "unranked", unranked, summ)
+        _write_parquet(writers, "cases", tmp["cases"], cases)
+        if csv:
+            _write_csv(writers, "cases_csv", tmp["cases_csv"], cases)
+        damage.append(summ["damage"].to_numpy(dtype=float))
+        d_si, w_si = _si_depth_width(summ, spec.columns)
+        depth.append(d_si)
+        width.append(w_si)
+        ratio.append(summ["worst_load_ratio"].to_numpy(dtype=float))
+        lift.append(summ["lift_off"].fillna(False).to_numpy(dtype=bool))
+        bad = wide["error"] != ""
+        report.n_failed += int(bad.sum())
+        lines = wide["line"].to_numpy() if "line" in wide.columns else None
+        for i in np.flatnonzero(bad.to_numpy()):
+            if len(report.errors) < MAX_LISTED_ERRORS:
+                report.errors.append((int(wide["row"].iat[i]),
+                                      None if lines is None else int(lines[i]),
+                                      wide["error"].iat[i]))
+    if "unranked" not in writers:  # an empty survey: write the empty tables
+        from dafgen.screening.io import Part, read_part
+        wide = screen_chunk(read_part(src, Part(0, 0, 0)), spec)
+        _write_parquet(writers, "unranked", unranked, summary_from_wide(wide))
+        _write_parquet(writers, "cases", tmp["cases"], cases_from_wide(wide, spec.fleet))
+    for w in writers.values():
+        w.close()
+    writers.clear()
+    damage = np.concatenate(damage) if damage else np.zeros(0)
+    rank = rank_by_damage(damage)
+    lift = np.concatenate(lift) if lift else np.zeros(0, bool)
+    report.n_lift_off = int(lift.sum())
+    # second pass: rank, final Parquet / CSV / GeoJSON
+    geo_f = open(tmp["geojson"], "w") if "geojson" in tmp else None
     try:
-        for k, a in atomics.items():
-            tmp[k] = a.__enter__()
-        unranked = scratch.__enter__()
-        writers = {}
-        damage, depth, width, ratio, lift = [], [], [], [], []
-        for wide in iter_wide(src, parts, spec, dask=dask, scheduler=scheduler,
-                              n_workers=n_workers, progress=progress):
-            summ = summary_from_wide(wide)
-            cases = cases_from_wide(wide, spec.fleet)
-            _write_parquet(writers, "unranked", unranked, summ)
-            _write_parquet(writers, "cases", tmp["cases"], cases)
+        if geo_f:
+            geo_f.write('{"type": "FeatureCollection", "features": [\n')
+        first_feature = True
+        start = 0
+        top = []
+        f = pq.ParquetFile(unranked)
+        for batch in f.iter_batches(batch_size=chunk_rows):
+            summ = pa.Table.from_batches([batch]).to_pandas()
+            summ = insert_rank(summ, rank[start:start + len(summ)])
+            start += len(summ)
+            _write_parquet(writers, "summary", tmp["summary"], summ)
             if csv:
-                _write_csv(writers, "cases_csv", tmp["cases_csv"], cases)
-            damage.append(summ["damage"].to_numpy(dtype=float))
-            d_si, w_si = _si_depth_width(summ, spec.columns)
-            depth.append(d_si)
-            width.append(w_si)
-            ratio.append(summ["worst_load_ratio"].to_numpy(dtype=float))
-            lift.append(summ["lift_off"].fillna(False).to_numpy(dtype=bool))
-            bad = wide["error"] != ""
-            report.n_failed += int(bad.sum())
-            lines = wide["line"].to_numpy() if "line" in wide.columns else None
-            for i in np.flatnonzero(bad.to_numpy()):
-                if len(report.errors) < MAX_LISTED_ERRORS:
-                    report.errors.append((int(wide["row"].iat[i]),
-                                          None if lines is None else int(lines[i]),
-                                          wide["error"].iat[i]))
-        if "unranked" not in writers:  # an empty survey: write the empty tables
-            from dafgen.screening.io import Part, read_part
-            wide = screen_chunk(read_part(src, Part(0, 0, 0)), spec)
-            _write_parquet(writers, "unranked", unranked, summary_from_wide(wide))
-            _write_parquet(writers, "cases", tmp["cases"], cases_from_wide(wide, spec.fleet))
-        for w in writers.values():
-            w.close()
-        writers.clear()
-        damage = np.concatenate(damage) if damage else np.zeros(0)
-        rank = rank_by_damage(damage)
-        lift = np.concatenate(lift) if lift else np.zeros(0, bool)
-        report.n_lift_off = int(lift.sum())
-        # second pass: rank, final Parquet / CSV / GeoJSON
-        geo_f = open(tmp["geojson"], "w") if "geojson" in tmp else None
+                _write_csv(writers, "summary_csv", tmp["summary_csv"], summ)
+            if geo_f:
+                first_feature = _write_features(geo_f, summ, spec.columns, first_feature)
+            top.append(summ[summ["rank"].fillna(10 ** 12) <= 10])
+        if geo_f:
+            geo_f.write("]}\n")
+    finally:
+        if geo_f:
+            geo_f.close()
+    if "summary" not in writers:
+        _write_parquet(writers, "summary", tmp["summary"],
+                       insert_rank(pq.read_table(unranked).to_pandas(), rank))
+    for w in writers.values():
+        w.close()
+    writers.clear()
+    import pandas as pd
+
+    report.top = (pd.concat(top).sort_values("rank") if top else None)
+    depth = np.concatenate(depth) if depth else np.zeros(0)
+    width = np.concatenate(width) if width else np.zeros(0)
+    ratio = np.concatenate(ratio) if ratio else np.zeros(0)
+    report.geometric = geometric_comparison(depth, width, damage, rank)
+    if "figure" in tmp:
+        import matplotlib.pyplot as plt
+
+        from dafgen.screening.plot import screening_figure
+
+        fig = screening_figure(depth, width, ratio, lift, title=Path(src.name).name)
         try:
-            if geo_f:
-                geo_f.write('{"type": "FeatureCollection", "features": [\n')
-            first_feature = True
-            start = 0
-            top = []
-            f = pq.ParquetFile(unranked)
-            for batch in f.iter_batches(batch_size=chunk_rows):
-                summ = pa.Table.from_batches([batch]).to_pandas()
-                summ = insert_rank(summ, rank[start:start + len(summ)])
-                start += len(summ)
-                _write_parquet(writers, "summary", tmp["summary"], summ)
-                if csv:
-                    _write_csv(writers, "summary_csv", tmp["summary_csv"], summ)
-                if geo_f:
-                    first_feature = _write_features(geo_f, summ, spec.columns, first_feature)
-                top.append(summ[summ["rank"].fillna(10 ** 12) <= 10])
-            if geo_f:
-                geo_f.write("]}\n")
-        finally:
-            if geo_f:
-                geo_f.close()
-        if "summary" not in writers:
-            _write_parquet(writers, "summary", tmp["summary"],
-                           insert_rank(pq.read_table(unranked).to_pandas(), rank))
-        for w in writers.values():
-            w.close()
-        writers.clear()
-        import pandas as pd
-
-        report.top = (pd.concat(top).sort_values("rank") if top else None)
-        depth = np.concatenate(depth) if depth else np.zeros(0)
-        width = np.concatenate(width) if width else np.zeros(0)
-        ratio = np.concatenate(ratio) if ratio else np.zeros(0)
-        report.geometric = geometric_comparison(depth, width, damage, rank)
-        if "figure" in tmp:
-            from dafgen.screening.plot import screening_figure
-
-            fig = screening_figure(depth, width, ratio, lift, title=Path(src.name).name)
             fig.savefig(tmp["figure"], dpi=120, format="png")
-            import matplotlib.pyplot as plt
-
+        finally:
             plt.close(fig)
-    except BaseException as exc:
-        for w in writers.values():
-            try:
-                w.close()
-            except Exception:
-                pass
-        for a in atomics.values():
-            if a.tmp is not None:
-                a.__exit__(type(exc), exc, None)
-        if scratch.tmp is not None:
-            scratch.__exit__(type(exc), exc, None)
-        raise
-    for a in atomics.values():
-        a.__exit__(None, None, None)
-    scratch.__exit__(RuntimeError, None, None)  # the scratch file is removed, never kept
-    report.files = [str(p) for p in targets.values()]
-    return report
 
 
 def _si_depth_width(summ, cs):
