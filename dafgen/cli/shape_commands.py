@@ -17,7 +17,8 @@ def _generate(args):
     from dafgen.codegen.generate import generate
 
     return generate(args.shapes, args.out, check=args.check, use_cache=not args.no_cache,
-                    error=_stderr, time_limit=args.time_limit)
+                    error=_stderr, time_limit=args.time_limit,
+                    force=args.force or args.no_cache, verbose=args.verbose)
 
 
 def _import_package(out):
@@ -147,7 +148,14 @@ def register(sub):
     g.add_argument("--out", default="generated", help="output package folder (default generated)")
     g.add_argument("--check", action="store_true",
                    help="exit 1 and list the files if the output is stale; write nothing")
-    g.add_argument("--no-cache", action="store_true", help="re-derive every shape")
+    g.add_argument("--force", action="store_true",
+                   help="derive every shape and rerun every gate, even where the module is "
+                        "current; with --check: derive everything in memory and compare the "
+                        "bytes (minutes)")
+    g.add_argument("--no-cache", action="store_true",
+                   help="re-derive every shape without the cache (implies --force)")
+    g.add_argument("-v", "--verbose", action="store_true",
+                   help="print every stage of every derivation")
     g.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
                    help="wall-clock limit on the derivation of one shape (default "
                         "600 s; 0 = no limit)")

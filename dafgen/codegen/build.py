@@ -29,10 +29,12 @@ from dafgen.codegen import (
 )
 from dafgen.codegen.derive import NotElementary, closed_form
 from dafgen.codegen.moments import ShapeQuadrature
+from dafgen.codegen.partial_gate import partial_gate
 from dafgen.codegen.printer import horner, number, print_expr, wrapped
 from dafgen.codegen.render import header, render
 from dafgen.codegen.safe_expr import ShapeError
 from dafgen.codegen.series import choose_radius, truncated
+from dafgen.codegen.stamp import stamp_line
 from dafgen.codegen.symbols import xi
 from dafgen.codegen.validate import validate
 
@@ -169,7 +171,7 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
     ring_hi = max((abs(b.center) + b.radius for b in disks), default=0.0)
     code = render(
         TEMPLATE,
-        header=header(rel_source, TEMPLATE),
+        header=header(rel_source, TEMPLATE, stamp_line(source.text, rel_source)),
         name=source.name,
         description=source.description,
         expression=str(valid.expr),
@@ -210,6 +212,13 @@ def build(source, rel_source, log=print, gates=True):
     symmetric = _symmetric(valid.expr)
     quadrature = ShapeQuadrature(valid.pieces)
     say = lambda m: log(f"{source.name}: {m}")  # noqa: E731
+    # Polynomial pieces always have an elementary closed form (the route below with
+    # analytic ends), so their partial-DAF panels are made first: a shape whose Taylor
+    # panels do not converge, (4*xi*(1 - xi))**60 say, is refused in seconds instead of
+    # after its closed form (46 s for that one).
+    early = None
+    if all(p.expr.is_polynomial(xi) for p in valid.pieces):
+        early = _partial(valid, source, say, algebraic=False)
     try:
         cf = closed_form(valid.pieces)
     except NotElementary as exc:
@@ -249,7 +258,7 @@ def build(source, rel_source, log=print, gates=True):
     disks = [b for b in disks if abs(b.center) + b.radius > zero.radius]
     meta = {"kind": '"closed form"', "variable": '"u = 1/gamma"',
             "region": '"outside every series disk"'}
-    pp = _partial(valid, source, say, algebraic=False)
+    pp = early if early is not None else _partial(valid, source, say, algebraic=False)
     code = _render(source, rel_source, valid, zero, disks, outer.code(cn), str(cf.expr),
                    method, removable, meta, scalar_path=True, pp=pp.context)
     if not gates:
@@ -290,7 +299,7 @@ def _check_partial(code, pp, source, say, valid, width=None):
         raise ShapeError(str(exc)) from None
     say(f"self-check of shape() and slope() against the source expression: worst "
         f"{e_r:.1e}, {e_d:.1e} (relative)")
-    err = partial.self_check(module, pp.data, width=width)
+    err = partial_gate(module, pp.data, width=width)
     say(f"self-check of phi_partial against 30+ digit quadrature: worst error {err:.2g} x "
         "max(1, kappa) eps")
     if not err <= BAR:

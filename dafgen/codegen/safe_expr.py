@@ -50,6 +50,8 @@ _CMPOPS = {
     ast.Gt: sympy.Gt,
     ast.GtE: sympy.Ge,
 }
+LAMBDA_RULE = ("lambdas are not allowed in a shape: write the expression in xi itself, e.g. "
+               "r = 4*xi*(1 - xi), or name a part first: u = 1 - xi; r = 4*xi*u")
 _ARITH_ERRORS = (TypeError, ValueError, ArithmeticError, RecursionError)
 
 
@@ -195,9 +197,15 @@ def convert(node, source="<expression>", names=None):
             fail(f"'and'/'or' apply only to conditions ({type(exc).__name__})")
     if isinstance(node, ast.Tuple):
         return tuple(convert(e, source, names) for e in node.elts)
+    if isinstance(node, ast.Lambda) or isinstance(node, ast.Call) \
+            and isinstance(node.func, ast.Lambda):
+        fail(LAMBDA_RULE)
     if isinstance(node, ast.Call):
-        if not isinstance(node.func, ast.Name):
+        if isinstance(node.func, ast.Attribute):
             fail("attribute access is not allowed: only plain calls of whitelisted functions")
+        if not isinstance(node.func, ast.Name):
+            fail(f"only plain calls of whitelisted functions by name are allowed, not a call "
+                 f"of {type(node.func).__name__} syntax")
         fname = node.func.id
         if fname.startswith("_"):
             fail(f"name {fname!r} is not allowed (no dunders or private names)")

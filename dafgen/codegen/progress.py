@@ -1,0 +1,86 @@
+"""The short progress of ``dafgen generate``: one line per derived shape, with an estimate.
+
+Derivation times are estimated from the last measured time of each shape (kept in the
+output folder's cache, never committed) or, for a shape never derived there, from
+:data:`DEFAULT_SECONDS`; the estimate left is rescaled by how the shapes done so far
+compared with their estimates.
+"""
+
+import time
+
+__all__ = ["DEFAULT_SECONDS", "Progress", "duration"]
+
+DEFAULT_SECONDS = 15.0
+
+
+def duration(seconds):
+    """``seconds`` in words: ``"8 s"``, ``"3 min"``, ``"1.5 min"``.
+
+    Parameters
+    ----------
+    seconds : float
+
+    Returns
+    -------
+    str
+    """
+    if seconds < 90:
+        return f"{max(seconds, 1):.0f} s"
+    return f"{seconds / 60:.1f} min" if seconds < 600 else f"{seconds / 60:.0f} min"
+
+
+def _first_clause(text):
+    """``text`` up to its first comma outside parentheses."""
+    depth = 0
+    for i, c in enumerate(text):
+        depth += (c == "(") - (c == ")")
+        if c == "," and depth == 0:
+            return text[:i]
+    return text
+
+
+class Progress:
+    """Progress lines for the shapes to derive.
+
+    Parameters
+    ----------
+    estimates : dict
+        {shape name: estimated seconds} of the shapes to derive, in order.
+    log : callable
+        Where lines go (``print``).
+    """
+
+    def __init__(self, estimates, log):
+        self.estimates = dict(estimates)
+        self.log = log
+        self.done = 0
+        self.spent = 0.0
+        self.estimated_done = 0.0
+        self.start = time.perf_counter()
+
+    def total(self):
+        """The estimated seconds of all the shapes to derive."""
+        return sum(self.estimates.values())
+
+    def finished(self, name, seconds, method):
+        """Report one derived shape, and the estimate of what is left.
+
+        Parameters
+        ----------
+        name : str
+            The shape.
+        seconds : float
+            Its derivation time (every gate included).
+        method : str
+            How Φ is computed (the build's method line).
+        """
+        self.done += 1
+        self.spent += seconds
+        self.estimated_done += self.estimates.get(name, DEFAULT_SECONDS)
+        left = sum(list(self.estimates.values())[self.done:])
+        if self.estimated_done > 0:
+            left *= self.spent / self.estimated_done
+        tail = f"; about {duration(left)} left" if self.done < len(self.estimates) else ""
+        short = _first_clause(method)
+        self.log(f"[{self.done}/{len(self.estimates)}] {name}: derived and checked in "
+                 f"{seconds:.1f} s ({short}){tail}")
