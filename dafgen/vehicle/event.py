@@ -417,6 +417,13 @@ class WholeEvent(ExtremesSearch):
         F = self._evaluate(c, tf, tf)
         return F.reshape(N, nt, -1)
 
+    def force_at(self, c, t):
+        """F [N] (S, m) at samples: case index ``c`` (S,) [int] and time ``t`` (S,) [s] ≥ 0
+        from time 0 (any cases, any order). At a jump: the right limit."""
+        c = np.asarray(c, dtype=int).reshape(-1)
+        t = np.asarray(t, dtype=float).reshape(-1)
+        return self._evaluate(c, t, t)
+
     def event_times(self):
         """Sorted event times (N, E) [s]: every pair's entry, breakpoints and exit."""
         T = self.terms

@@ -295,6 +295,35 @@ class PotholeResponse:
         F = w.force(np.ascontiguousarray(tt))
         return F.reshape(self.batch_shape + t.shape + (F.shape[-1],))
 
+    def history(self, n=2001, t_end=None, case=None):
+        """F(t) of one case at ``n`` even times plus every switch time and the exact times
+        of the whole-event extremes (so the history contains the event peak).
+
+        Parameters
+        ----------
+        n : int
+            Evenly spaced times from 0 to ``t_end`` (≥ 2; default 2001).
+        t_end : float, optional
+            End of the even grid [s] from t = 0; default T_p + min(30 s, 4/(slowest decay
+            rate)). Required with an undamped mode. Later finite extreme times are added.
+        case : int or tuple, optional
+            Flat index or index tuple into the batch shape; required with more than one
+            case.
+
+        Returns
+        -------
+        dafgen.vehicle.history.ForceHistory
+            ``t`` (T,) [s] ascending and distinct, from the same t = 0 as :meth:`force`;
+            ``force`` (T, m) [N] (rows: times, columns: contacts; positive when the tire
+            unloads); ``load`` (T, m) [N] = static_load − force or None; ``switch`` (T,)
+            bool (a contact enters, crosses a breakpoint of or leaves a feature; t = 0);
+            ``extreme`` (T,) bool (the time of ``max_force``/``min_force`` or a passage
+            extreme of some contact).
+        """
+        from dafgen.vehicle.history import force_history
+
+        return force_history(self, n=n, t_end=t_end, case=case)
+
     def _event(self):
         if "event" not in self._cache:
             w = self._whole()
