@@ -70,7 +70,9 @@ __all__ = ["simulate_unilateral", "pothole_road", "HopResult", "RoadInputs", "CA
            "FIELD_CASES", "fleet_vehicle"]
 
 _EDGE = 1e-15  # slope evaluated this far inside a piece (ξ units): one-sided limits
+_DEBUG = False
 _FLIP = 1e-12  # a one-sided load within ±_FLIP·N of 0 at a restart: decided by its trend
+_GRAZE = 1e-12  # [s] a lift-off and touchdown this close: a graze, not a hop
 
 
 def pothole_road(shape, depth, width, position=0.0):
@@ -313,14 +315,23 @@ class _Model:
 
         return rhs
 
-    def event_factory(self, on, pieces):
+    def event_factory(self, on, pieces, t0):
+        """One terminal event per contact: its load N_i + P_i falling through 0 (in contact)
+        or rising through 0 (airborne). At the start t0 the value is given the sign of the
+        current state, so a load that starts at 0 (just switched, or grazing) counts only
+        if it then crosses (scipy would report a zero at t0 itself as an event)."""
         events = []
         for i in range(self.m):
-            def g(t, y, i=i):
+            sgn = 1.0 if on[i] else -1.0
+
+            def g(t, y, i=i, sgn=sgn):
                 r, rd = self.inputs.evaluate(t, pieces)
                 q, qd = y[: self.n], y[self.n:]
-                return self.N[i] + (self.Ki[i] @ (r - self.S @ q)
-                                    + self.Ci[i] @ (rd - self.S @ qd))
+                val = self.N[i] + (self.Ki[i] @ (r - self.S @ q)
+                                   + self.Ci[i] @ (rd - self.S @ qd))
+                if t == t0 and sgn * val <= 0.0:
+                    return sgn * 1e-300
+                return val
             g.terminal = True
             g.direction = -1.0 if on[i] else 1.0
             events.append(g)
@@ -355,9 +366,44 @@ def _refine_max(model, ph, i, t_lo, t_hi, sign=1.0):
     return -res.fun * sign, float(res.x)
 
 
+def _solve_checked(model, on, pieces, t0, tb, y, max_step, per_step, **options):
+    """solve_ivp from t0 towards tb (stopping at the first switch), with every sample of the
+    dense output checked for a load of the wrong sign (a switch that fell inside one step:
+    in-contact load < −1e-9 N_i or airborne virtual load > 1e-9 N_i); such a stretch is
+    integrated again with max_step/8, at most three times, then RuntimeError."""
+    rhs = model.rhs_factory(on, pieces)
+    events = model.event_factory(on, pieces, t0) if model.unilateral else None
+    nfev = 0
+    tol = 1e-9 * model.N
+    for _ in range(4):
+        sol = solve_ivp(rhs, (t0, tb), y, events=events, dense_output=True,
+                        max_step=max_step, **options)
+        nfev += sol.nfev
+        if sol.status < 0:
+            raise RuntimeError(f"integration failed on [{t0}, {tb}] s: {sol.message}")
+        if not model.unilateral:
+            return sol, nfev
+        t_stop = float(sol.t[-1])
+        tt = _grid(sol.sol, t0, t_stop, 2 * per_step)
+        ph = Phase(t0, t_stop, on, pieces, sol.sol)
+        V = model.virtual(ph, tt)
+        bad = ((V < -tol) & on) | ((V > tol) & ~on)
+        if not np.any(bad):
+            return sol, nfev
+        i = int(np.flatnonzero(np.any(bad, axis=0))[0])
+        j = int(np.flatnonzero(bad[:, i])[0])
+        msg = (f"contact {i}: a switch was missed on [{t0}, {t_stop}] s (load {V[j, i]:.6g} N "
+               f"of the wrong sign at t = {tt[j]!r} s, "
+               f"{'in contact' if on[i] else 'airborne'})")
+        if _DEBUG:
+            print("retry:", msg)
+        max_step = max_step / 8.0
+    raise RuntimeError(msg)
+
+
 def simulate_unilateral(vehicle, road, speed, t_end=None, *, contact="unilateral",
                         rtol=1e-11, atol=None, method="DOP853", t_after=3.0, y0=None,
-                        per_step=8):
+                        per_step=8, max_step=None):
     """Integrate the unilateral-tire vehicle over a road (module docstring).
 
     Parameters
@@ -387,6 +433,13 @@ def simulate_unilateral(vehicle, road, speed, t_end=None, *, contact="unilateral
         Initial state [q, q̇] (default rest at the static equilibrium, 0).
     per_step : int
         Output samples per integrator step (for ``t``, ``load`` and the extreme search).
+    max_step : float, optional
+        Largest step [s]; default 1/16 of the shortest period 2π/max|λ| of the supported
+        vehicle. solve_ivp sees a switch only as a sign change between two steps, so every
+        stretch is checked on 2·per_step samples per step (in-contact load ≥ −1e-9 N_i,
+        airborne virtual load ≤ 1e-9 N_i) and a stretch that fails is integrated again with
+        max_step/8 (three times at most, then RuntimeError). A dip through 0 shorter than
+        the sample spacing can still go unseen.
 
     Returns
     -------
@@ -408,89 +461,80 @@ def simulate_unilateral(vehicle, road, speed, t_end=None, *, contact="unilateral
         L = max(inputs.scale, float(np.max(N / np.where(Kd > 0, Kd, np.inf))), 1e-3)
         lam = float(np.max(np.abs(vehicle.eigenvalues)))
         atol = rtol * L * np.r_[np.ones(n), np.full(n, max(lam, v / inputs.min_width))]
-    y = np.zeros(2 * n) if y0 is None else np.array(y0, dtype=float)
-    on = np.ones(m, dtype=bool)
+    if max_step is None:
+        max_step = 2.0 * np.pi / float(np.max(np.abs(vehicle.eigenvalues))) / 16.0
+    y_start = np.zeros(2 * n) if y0 is None else np.array(y0, dtype=float)
+    on_start = np.ones(m, dtype=bool)
     if y0 is not None and contact == "unilateral":
-        on = N + model.P(np.array([0.0]), y[:, None], inputs.pieces(0.0))[0] > 0.0
-    lifts = [[] for _ in range(m)]
-    touches = [[] for _ in range(m)]
-    if not np.all(on):
-        for i in np.flatnonzero(~on):
-            lifts[i].append(0.0)
-    edges = inputs.times[(inputs.times > 0.0) & (inputs.times < t_end)]
-    edges = np.r_[0.0, edges, t_end]
-    phases = []
-    nfev = 0
-    stalls = 0
-    for ta, tb in zip(edges[:-1], edges[1:], strict=True):
-        pieces = inputs.pieces(0.5 * (ta + tb))
-        t0 = ta
-        if model.unilateral:
-            # one-sided limit at the restart: a load that jumps through 0 switches here
-            g = N + model.P(np.array([ta]), y[:, None], pieces)[0]
-            trend = None
-            for i in range(m):
-                if abs(g[i]) <= _FLIP * N[i]:
-                    if trend is None:  # the load a moment later, first order (Taylor)
-                        dt = 1e-9 * (tb - ta)
-                        rhs = model.rhs_factory(on, pieces)
-                        y1 = y + dt * rhs(ta, y)
-                        trend = N + model.P(np.array([ta + dt]), y1[:, None], pieces)[0]
-                    gi = trend[i]
-                else:
-                    gi = g[i]
-                if on[i] and gi < 0.0:
-                    on = on.copy()
-                    on[i] = False
-                    lifts[i].append(ta)
-                elif not on[i] and gi > 0.0:
-                    on = on.copy()
-                    on[i] = True
-                    touches[i].append(ta)
-        while True:
-            rhs = model.rhs_factory(on, pieces)
-            events = model.event_factory(on, pieces) if model.unilateral else None
-            sol = solve_ivp(rhs, (t0, tb), y, method=method, rtol=rtol, atol=atol,
-                            events=events, dense_output=True)
-            nfev += sol.nfev
-            if sol.status < 0:
-                raise RuntimeError(f"integration failed on [{t0}, {tb}] s: {sol.message}")
-            if sol.status == 1:  # a switch
-                te = float(sol.t[-1])
-                phases.append(Phase(t0, te, on.copy(), pieces, sol.sol))
-                y = sol.y[:, -1].copy()
-                on = on.copy()
+        on_start = N + model.P(np.array([0.0]), y_start[:, None],
+                               inputs.pieces(0.0))[0] > 0.0
+
+    def run(max_step):
+        y = y_start.copy()
+        on = on_start.copy()
+        lifts = [[0.0] if not on[i] else [] for i in range(m)]
+        touches = [[] for _ in range(m)]
+        edges = inputs.times[(inputs.times > 0.0) & (inputs.times < t_end)]
+        edges = np.r_[0.0, edges, t_end]
+        phases = []
+        nfev = 0
+        stalls = 0
+        for ta, tb in zip(edges[:-1], edges[1:], strict=True):
+            pieces = inputs.pieces(0.5 * (ta + tb))
+            t0 = ta
+            if model.unilateral:
+                # one-sided limit at the restart: a load that jumps through 0 switches here
+                g = N + model.P(np.array([ta]), y[:, None], pieces)[0]
+                trend = None
                 for i in range(m):
-                    if sol.t_events[i].size and sol.t_events[i][-1] == te:
-                        if on[i]:
-                            lifts[i].append(te)
-                        else:
-                            touches[i].append(te)
-                        on[i] = not on[i]
-                if te <= t0:
-                    stalls += 1
-                    if stalls > 4 * m:
-                        raise RuntimeError(f"switches do not advance at t = {te} s")
-                t0 = te
-                continue
-            phases.append(Phase(t0, tb, on.copy(), pieces, sol.sol))
-            y = sol.y[:, -1].copy()
-            break
-    # ---------------------------------------------------------------- outputs
-    ts, loads = [], []
-    for ph in phases:
-        if ph.tb <= ph.ta:
-            continue
-        tt = _grid(ph.sol, ph.ta, ph.tb, per_step)
-        ts.append(tt)
-        loads.append(model.loads(ph, tt))
-        V = model.virtual(ph, tt)
-        tol = 1e-9 * N
-        if model.unilateral and (np.any((V < -tol) & ph.on) or np.any((V > tol) & ~ph.on)):
-            i = int(np.flatnonzero(np.any((V < -tol) & ph.on, axis=0)
-                                   | np.any((V > tol) & ~ph.on, axis=0))[0])
-            raise RuntimeError(f"contact {i}: a switch was missed on [{ph.ta}, {ph.tb}] s "
-                               "(load of the wrong sign inside a phase)")
+                    if abs(g[i]) <= _FLIP * N[i]:
+                        if trend is None:  # the load a moment later, first order (Taylor)
+                            dt = 1e-9 * (tb - ta)
+                            rhs = model.rhs_factory(on, pieces)
+                            y1 = y + dt * rhs(ta, y)
+                            trend = N + model.P(np.array([ta + dt]), y1[:, None], pieces)[0]
+                        gi = trend[i]
+                    else:
+                        gi = g[i]
+                    if on[i] and gi < 0.0:
+                        on = on.copy()
+                        on[i] = False
+                        lifts[i].append(ta)
+                    elif not on[i] and gi > 0.0:
+                        on = on.copy()
+                        on[i] = True
+                        touches[i].append(ta)
+            while True:
+                sol, nf = _solve_checked(model, on, pieces, t0, tb, y, max_step, per_step,
+                                         method=method, rtol=rtol, atol=atol)
+                nfev += nf
+                if sol.status == 1:  # a switch
+                    te = float(sol.t[-1])
+                    phases.append(Phase(t0, te, on.copy(), pieces, sol.sol))
+                    y = sol.y[:, -1].copy()
+                    on = on.copy()
+                    for i in range(m):
+                        if sol.t_events[i].size and sol.t_events[i][-1] == te:
+                            if on[i]:
+                                lifts[i].append(te)
+                            else:
+                                touches[i].append(te)
+                            on[i] = not on[i]
+                    if te <= t0:
+                        stalls += 1
+                        if stalls > 4 * m:
+                            raise RuntimeError(f"switches do not advance at t = {te} s")
+                    t0 = te
+                    continue
+                phases.append(Phase(t0, tb, on.copy(), pieces, sol.sol))
+                y = sol.y[:, -1].copy()
+                break
+        return phases, lifts, touches, nfev, y
+
+    phases, lifts, touches, nfev, y = run(max_step)
+    phases = [ph for ph in phases if ph.tb > ph.ta]
+    ts = [_grid(ph.sol, ph.ta, ph.tb, per_step) for ph in phases]
+    loads = [model.loads(ph, tt) for ph, tt in zip(phases, ts, strict=True)]
     t = np.concatenate(ts)
     load = np.concatenate(loads)
     if not np.all(np.isfinite(load)):
@@ -498,12 +542,19 @@ def simulate_unilateral(vehicle, road, speed, t_end=None, *, contact="unilateral
     airborne = []
     for i in range(m):
         pairs = []
+        keep_l, keep_t = [], []
         for k, tl in enumerate(lifts[i]):
             td = touches[i][k] if k < len(touches[i]) else math.inf
+            if td - tl <= _GRAZE:  # a load that touched 0 without crossing: no switch
+                continue
             pairs.append((float(tl), float(td)))
+            keep_l.append(tl)
+            if np.isfinite(td):
+                keep_t.append(td)
+        lifts[i], touches[i] = keep_l, keep_t
         airborne.append(pairs)
     ph_of = np.concatenate([np.full(tt.size, k) for k, tt in enumerate(ts)])
-    live = [ph for ph in phases if ph.tb > ph.ta]
+    live = phases
 
     def extreme(i, lo_t, hi_t, sign):
         """sign·max of load i over samples in [lo_t, hi_t], refined on the dense output."""
