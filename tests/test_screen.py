@@ -66,7 +66,7 @@ SMALL_SURVEY = """\
 id,depth_mm,width_mm,shape,speed_limit_kmh,lon,lat,note
 A,12,400,cosine,50,10.1,63.1,first
 B,25,300,half_sine,80,10.2,63.2,second
-C,8,900,,60,10.3,63.3,
+C,8,900,cosine,60,10.3,63.3,
 D,30,250,trapezoid,50,10.4,63.4,fourth
 E,5,1500,cosine,80,,,no location
 """
@@ -168,7 +168,7 @@ def test_unreadable_survey_files(tmp_path, small_fleet):
     with pytest.raises(SurveyError, match="line 2: column 'id' appears twice"):
         screen(write(tmp_path / "d.csv", "# c\nid,id,depth,width\n"), small_fleet)
     bad = tmp_path / "u.csv"
-    bad.write_bytes(b"id,depth,width,speed_limit\n\xff\xfe,1,1,1\n")
+    bad.write_bytes(b"id,depth,width,speed_limit_m_s\n\xff\xfe,1,1,1\n")
     with pytest.raises(SurveyError, match="line 2: not UTF-8"):
         screen(bad, small_fleet)
 
@@ -216,7 +216,7 @@ def test_bad_rows_are_kept_with_their_error_and_the_rest_computed(tmp_path, smal
 
 
 def test_blank_and_comment_lines_keep_line_numbers(tmp_path, small_fleet):
-    p = write(tmp_path / "s.csv", "# comment\n\nid,depth,width,speed_limit\nA,0.02,0.3,14\n\n"
+    p = write(tmp_path / "s.csv", "# comment\n\nid,depth,width,speed_limit_m_s\nA,0.02,0.3,14\n\n"
               "B,abc,0.3,14\n")
     out = tmp_path / "r.parquet"
     rep = screen_to_files(p, small_fleet, out)
@@ -259,7 +259,7 @@ def test_every_sampled_row_equals_vehicle_pothole(small_survey, small_fleet):
             speed = fv.speeds[c["speed_slot"] - 1]
         else:
             speed = srow["speed_limit_kmh"] / 3.6 * fv.spread[c["speed_slot"] - 1]
-        assert c["speed"] == speed
+        assert c["speed_m_s"] == speed
         shape = daf(srow["shape"] or "cosine")
         depth, width = srow["depth_mm"] * 1e-3, srow["width_mm"] * 1e-3
         static = fv.vehicle.static_load
@@ -269,19 +269,19 @@ def test_every_sampled_row_equals_vehicle_pothole(small_survey, small_fleet):
                               for x in (r.event_peak, r.max_load, r.min_load, r.lift_off))
             ratio = mx / static
             j = int(np.argmax(ratio))
-            _close(c["event_peak"], np.max(ev))
-            _close(c["max_load"], mx[j])
-            _close(c["min_load"], np.min(mn), scale=np.max(static))
+            _close(c["event_peak_n"], np.max(ev))
+            _close(c["max_load_n"], mx[j])
+            _close(c["min_load_n"], np.min(mn), scale=np.max(static))
             _close(c["load_ratio"], np.max(ratio))
             _close(c["min_load_ratio"], np.min(mn / static), scale=1.0)
             assert bool(c["lift_off"]) == bool(np.any(lo))
             assert c["worst_contact"] == j + 1
             _close(c["damage"], np.sum(ratio ** 4), scale=4 * np.sum(ratio ** 4))  # 4th power
             for q in range(fv.n_contacts):
-                _close(c[f"event_peak_c{q + 1}"], ev[q])
+                _close(c[f"event_peak_c{q + 1}_n"], ev[q])
                 _close(c[f"load_ratio_c{q + 1}"], ratio[q])
         for q in range(fv.n_contacts, fleet.max_contacts):
-            assert np.isnan(c[f"event_peak_c{q + 1}"])
+            assert np.isnan(c[f"event_peak_c{q + 1}_n"])
 
 
 REPEATED_SURVEY = """\
@@ -314,13 +314,13 @@ def test_rows_sharing_width_and_speed_each_equal_vehicle_pothole(tmp_path, small
         srow = df.iloc[c["row"] - 1]
         fv = _vehicle(fleet, c["vehicle"])
         r = fv.vehicle.pothole(daf(srow["shape"]), np.full(9, srow["depth_mm"] * 1e-3),
-                               srow["width_mm"] * 1e-3, c["speed"])
+                               srow["width_mm"] * 1e-3, c["speed_m_s"])
         ev, mx, mn, lo = (np.asarray(x).reshape(-1, fv.n_contacts)[0]
                           for x in (r.event_peak, r.max_load, r.min_load, r.lift_off))
         static = fv.vehicle.static_load
-        _close(c["event_peak"], np.max(ev))
-        _close(c["max_load"], mx[int(np.argmax(mx / static))])
-        _close(c["min_load"], np.min(mn), scale=np.max(static))
+        _close(c["event_peak_n"], np.max(ev))
+        _close(c["max_load_n"], mx[int(np.argmax(mx / static))])
+        _close(c["min_load_n"], np.min(mn), scale=np.max(static))
         assert bool(c["lift_off"]) == bool(np.any(lo))
         lifted += bool(np.any(lo))
     assert 0 < lifted < len(cases)  # the set exercises both sides of lift-off
@@ -334,8 +334,10 @@ def test_summary_is_the_worst_case_and_the_weighted_damage(small_survey, small_f
         i = grp["load_ratio"].to_numpy().argmax()
         assert s["worst_load_ratio"] == grp["load_ratio"].iloc[i]
         assert s["worst_vehicle"] == grp["vehicle"].iloc[i]
-        assert s["worst_speed"] == grp["speed"].iloc[i]
-        assert s["worst_event_peak"] == grp["event_peak"].max()
+        assert s["worst_speed_m_s"] == grp["speed_m_s"].iloc[i]
+        # the worst case's own event peak (same vehicle and speed), and the fleet's largest
+        assert s["worst_event_peak_n"] == grp["event_peak_n"].iloc[i]
+        assert s["fleet_max_event_peak_n"] == grp["event_peak_n"].max()
         assert s["min_load_ratio"] == grp["min_load_ratio"].min()
         assert bool(s["lift_off"]) == bool(grp["lift_off"].any())
         # traffic weights: qc 0.25 × (1/2, 1/2), truck 0.75 × (0.25, 0.75)
@@ -409,13 +411,17 @@ def test_command_writes_every_output_and_reports(tmp_path, small_survey, small_f
     assert gj["features"][0]["geometry"] == {"type": "Point", "coordinates": [10.1, 63.1]}
     assert gj["features"][4]["geometry"] is None
     assert gj["features"][0]["properties"]["id"] == "A"
-    csv_back = pd.read_csv(tmp_path / "res.csv")
+    text = (tmp_path / "res.csv").read_text()
+    assert text.splitlines()[2].startswith("# units: ") and "worst_event_peak_n [N]" in text
+    csv_back = pd.read_csv(tmp_path / "res.csv", skiprows=4)
+    assert list(csv_back.columns) == list(summ.columns)
+    assert list(pd.read_csv(tmp_path / "res.csv", comment="#").columns) == list(summ.columns)
     assert np.allclose(csv_back["damage"], summ["damage"], rtol=1e-15)
     assert (tmp_path / "res.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_command_exit_1_lists_failed_rows(tmp_path, small_fleet):
-    p_s = write(tmp_path / "s.csv", "id,depth,width,speed_limit\nA,0.02,0.3,14\nB,x,0.3,14\n")
+    p_s = write(tmp_path / "s.csv", "id,depth,width,speed_limit_m_s\nA,0.02,0.3,14\nB,x,0.3,14\n")
     out = tmp_path / "r.parquet"
     p = _dafgen("screen", p_s, "--fleet", small_fleet, "--out", out, "--no-progress",
                 "--no-figure")
@@ -481,7 +487,7 @@ def test_chunks_are_bounded(tmp_path, small_fleet, monkeypatch):
         return real(df, spec)
 
     monkeypatch.setattr(scr, "screen_chunk", spy)
-    lines = ["id,depth,width,speed_limit"] + [f"r{i},0.0{i % 5 + 1},0.4,14" for i in range(23)]
+    lines = ["id,depth,width,speed_limit_m_s"] + [f"r{i},0.0{i % 5 + 1},0.4,14" for i in range(23)]
     p = write(tmp_path / "s.csv", "\n".join(lines) + "\n")
     rep = screen_to_files(p, small_fleet, tmp_path / "r.parquet", chunk_rows=5)
     assert sizes == [5, 5, 5, 5, 3] and rep.n_rows == 23 and rep.n_failed == 0
@@ -517,11 +523,11 @@ def test_profile_file_rows_equal_traverse(tmp_path):
     assert summ["error"].iloc[0] == ""
     assert "shape='nothere.csv': no such profile file" in summ["error"].iloc[1]
     fv = load_fleet(fleet).vehicles[0]
-    assert np.allclose(cases["speed"], np.array([0.8, 1.0]) * 50 / 3.6, rtol=1e-15)
-    r = traverse(fv.vehicle, Profile.read(tmp_path / "p.csv"), cases["speed"].to_numpy())
-    assert cases["event_peak"].tolist() == np.asarray(r.event_peak)[:, 0].tolist()
-    assert cases["max_load"].tolist() == np.asarray(r.max_load)[:, 0].tolist()
-    assert cases["min_load"].tolist() == np.asarray(r.min_load)[:, 0].tolist()
+    assert np.allclose(cases["speed_m_s"], np.array([0.8, 1.0]) * 50 / 3.6, rtol=1e-15)
+    r = traverse(fv.vehicle, Profile.read(tmp_path / "p.csv"), cases["speed_m_s"].to_numpy())
+    assert cases["event_peak_n"].tolist() == np.asarray(r.event_peak)[:, 0].tolist()
+    assert cases["max_load_n"].tolist() == np.asarray(r.max_load)[:, 0].tolist()
+    assert cases["min_load_n"].tolist() == np.asarray(r.min_load)[:, 0].tolist()
     assert not summ["geometric_rule"].iloc[0]   # the row's own geometry: 35 mm < 40 mm
 
 
@@ -539,8 +545,8 @@ def test_cross_chunk_cache_gives_the_same_rows(tmp_path, small_fleet, monkeypatc
     _, got = screen(survey, fleet, cases=True, chunk_rows=2)
     stored = sum(len(c) for c in scr._UNIT_CACHE.values())
     sv = pd.read_csv(survey).iloc[ref["row"].to_numpy() - 1]
-    distinct = len(set(zip(ref["vehicle"], ref["speed"], sv["width_mm"], sv["shape"])))
+    distinct = len(set(zip(ref["vehicle"], ref["speed_m_s"], sv["width_mm"], sv["shape"])))
     assert 0 < stored <= distinct < len(ref)  # repeated (width, speed) pairs were reused
-    for col in ("event_peak", "max_load", "min_load", "load_ratio"):
+    for col in ("event_peak_n", "max_load_n", "min_load_n", "load_ratio"):
         _close(got[col], ref[col])
     assert (got["lift_off"].to_numpy() == ref["lift_off"].to_numpy()).all()

@@ -2,12 +2,16 @@
 the dynamic wheel loads a traffic fleet puts on the road (:mod:`dafgen.screening.run`).
 
 Writes RESULT.parquet (one row per irregularity: the survey's columns, worst load ratio with
-its vehicle and speed, lift-off flag, traffic-weighted damage, rank, error), RESULT.cases.parquet
-(one row per irregularity × vehicle × speed), RESULT.geojson when the survey has lon/lat,
-RESULT.png (load ratio against depth and width, with the geometric rule "≥ 40 mm deep and
-≥ 200 mm wide" drawn) and, with ``--csv``, CSV copies. Every file appears complete or not at
-all. Prints a summary table on stdout; lists the rows that could not be computed (row,
-line, column, value, why) on stderr; a progress bar on stderr (``--no-progress`` to hide).
+its vehicle, speed and event peak, lift-off flag, traffic-weighted damage, rank, error),
+RESULT.cases.parquet (one row per irregularity × vehicle × speed), RESULT.geojson when the
+survey has lon/lat, RESULT.png (load ratio against depth and width, with the geometric rule
+"≥ 40 mm deep and ≥ 200 mm wide" drawn) and, with ``--csv``, CSV copies opened by 4 ``#``
+lines with the units (``pandas.read_csv(path, skiprows=4)``). Column names carry their
+units (``_n`` N, ``_m_s`` m/s). Every file appears complete or not at all; no output may be
+an input file (exit 2); files of the same output name that this run does not write (an old
+RESULT.geojson, RESULT.csv, ...) are removed and listed. Prints a summary table on stdout;
+lists the rows that could not be computed (row, line, column, value, why) on stderr; a
+progress bar on stderr (``--no-progress`` to hide).
 
 Conventions: SI units (depth/width m unless the column says mm, speeds m/s, forces N);
 F (Eq. 2) is positive when the tire unloads; loads are positive pressing on the road,
@@ -60,8 +64,8 @@ def register(sub):
         epilog="Exit status: 0 all rows computed, 1 some rows failed (files written, failed "
                "rows listed), 2 bad input (nothing written).")
     p.add_argument("survey", help="survey table, .csv or .parquet (one row per irregularity: "
-                   "id, depth or depth_mm, width or width_mm, optional shape, speed_limit "
-                   "[m/s] or speed_limit_kmh, chainage, lon/lat, any other columns)")
+                   "id, depth or depth_mm, width or width_mm, optional shape, "
+                   "speed_limit_kmh or speed_limit_m_s, chainage, lon/lat, any other columns)")
     p.add_argument("--fleet", required=True, help="fleet TOML file (examples/fleet/fleet.toml)")
     p.add_argument("--out", required=True, help="result per irregularity, .parquet")
     p.add_argument("--cases", default=None, metavar="PATH",
@@ -108,7 +112,8 @@ def run(args):
         import pyarrow  # noqa: F401
     except ImportError as exc:
         return _fail(f"dafgen screen needs the 'screen' extra ({exc.name} is missing): "
-                     "pip install 'dafgen[screen]'")
+                     "pip install 'dafgen[screen]' (from a source checkout: "
+                     "pip install -e '.[screen]')")
     try:
         report = screen_to_files(
             args.survey, args.fleet, out, cases_out=args.cases, csv=args.csv, geojson=geojson,
@@ -163,16 +168,19 @@ def _print_summary(args, r):
             shape = getattr(rec, "shape", "cosine") if "shape" in top.columns else "cosine"
             print(f"{int(rec.rank):>4}  {str(rec.id)[:12]:<12} {d[i]:>9.1f} {w[i]:>9.0f} "
                   f"{str(shape)[:10]:<10} {str(rec.worst_vehicle)[:14]:<14} "
-                  f"{rec.worst_speed:>6.1f} {rec.worst_load_ratio:>10.3f} {rec.damage:>9.3g} "
+                  f"{rec.worst_speed_m_s:>6.1f} {rec.worst_load_ratio:>10.3f} {rec.damage:>9.3g} "
                   f"{'yes' if rec.geometric_rule else 'no':>10}")
     g = r.geometric
     if g and g.get("computed"):
         print()
         n = g["rule_selected"]
-        if n:
-            print(f"geometric rule (≥ 40 mm deep and ≥ 200 mm wide) selects {n} rows; "
-                  f"{g['both']} of them ({100 * g['overlap']:.1f} %) are among the {n} most "
-                  "damaging by load")
+        rule = "geometric rule (≥ 40 mm deep and ≥ 200 mm wide)"
+        if n == 1:
+            print(f"{rule} selects 1 row; it is {'' if g['both'] else 'not '}the most "
+                  "damaging row by load")
+        elif n:
+            print(f"{rule} selects {n} rows; {g['both']} of them ({100 * g['overlap']:.1f} %) "
+                  f"are among the {n} most damaging by load")
         else:
             print("geometric rule (≥ 40 mm deep and ≥ 200 mm wide) selects no row")
     print()

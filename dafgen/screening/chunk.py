@@ -35,6 +35,8 @@ __all__ = ["ScreenSpec", "screen_chunk", "summary_from_wide", "cases_from_wide",
 _QTY = ("speed", "event_peak", "max_load", "min_load", "load_ratio", "min_load_ratio",
         "lift_off", "worst_contact", "damage")
 _SEP = "|"
+_CASE_NAME = {"event_peak": "event_peak_n", "max_load": "max_load_n", "min_load": "min_load_n"}
+"""Internal quantity → per-case column name (with its unit, :data:`CASE_COLUMNS`)."""
 
 
 @dataclass
@@ -135,13 +137,19 @@ def screen_chunk(df, spec):
     profiles = {}
     if cs.shape is not None:
         shape = _text(df[cs.shape])
-        shape = np.where(shape == "", "cosine", shape).astype(object)
+        empty = shape == ""
+        flag(empty, cs.shape, shape, "empty: give a library shape (e.g. cosine) or a profile "
+             "file (a survey without a 'shape' column is all cosine)")
+        shape = np.where(empty, "cosine", shape).astype(object)  # failed rows: never computed
         is_prof = np.asarray([str(x).lower().endswith(PROFILE_SUFFIXES) for x in shape],
                              dtype=bool)
         unknown = ~is_prof & np.asarray([x not in spec.known_shapes for x in shape], dtype=bool)
-        flag(unknown, cs.shape, shape,
-             f"unknown shape (library shapes: {', '.join(spec.known_shapes)}; or a profile "
-             f"file ending in {', '.join(PROFILE_SUFFIXES)})")
+        hints = {}
+        for i in np.flatnonzero(unknown):
+            name = shape[i]
+            if name not in hints:
+                hints[name] = _unknown_shape(name, spec.known_shapes)
+            errs[i].append((cs.shape, name, hints[name]))
         for i in np.flatnonzero(is_prof):
             key = shape[i]
             if key not in profiles:
@@ -222,7 +230,8 @@ def screen_chunk(df, spec):
     worst_ratio = np.full(n, np.nan)
     worst_vehicle = np.full(n, None, dtype=object)
     worst_speed = np.full(n, np.nan)
-    worst_peak = np.full(n, np.nan)
+    worst_peak = np.full(n, np.nan)     # of the worst case (its vehicle and speed)
+    fleet_peak = np.full(n, np.nan)     # the largest over every vehicle and speed
     min_ratio = np.full(n, np.nan)
     lift = np.zeros(n, bool)
     damage = np.zeros(n)
@@ -236,7 +245,8 @@ def screen_chunk(df, spec):
         worst_ratio = np.where(better, rj, worst_ratio)
         worst_vehicle = np.where(better, fv.name, worst_vehicle)
         worst_speed = np.where(better, blk["speed"][np.arange(n), j], worst_speed)
-        worst_peak = np.fmax(worst_peak, np.max(np.where(ok[:, None], blk["event_peak"],
+        worst_peak = np.where(better, blk["event_peak"][np.arange(n), j], worst_peak)
+        fleet_peak = np.fmax(fleet_peak, np.max(np.where(ok[:, None], blk["event_peak"],
                                                          -np.inf), axis=1))
         min_ratio = np.fmin(min_ratio, np.min(np.where(ok[:, None], blk["min_load_ratio"],
                                                        np.inf), axis=1))
@@ -244,7 +254,7 @@ def screen_chunk(df, spec):
         damage = damage + fv.share * (np.nan_to_num(blk["damage"]) @ np.asarray(
             fv.speed_weights))
     bad = ~ok
-    for arr in (worst_ratio, worst_speed, worst_peak, min_ratio, damage):
+    for arr in (worst_ratio, worst_speed, worst_peak, fleet_peak, min_ratio, damage):
         arr[bad] = np.nan
     worst_vehicle[bad] = None
     geo = (depth >= GEOMETRIC_RULE[0]) & (width >= GEOMETRIC_RULE[1])
@@ -259,8 +269,9 @@ def screen_chunk(df, spec):
     res["worst_load_ratio"] = worst_ratio
     res["worst_vehicle"] = pd.Series(worst_vehicle, dtype="str").where(ok, None) \
         if n else pd.Series([], dtype="str")
-    res["worst_speed"] = worst_speed
-    res["worst_event_peak"] = worst_peak
+    res["worst_speed_m_s"] = worst_speed
+    res["worst_event_peak_n"] = worst_peak
+    res["fleet_max_event_peak_n"] = fleet_peak
     res["min_load_ratio"] = min_ratio
     res["lift_off"] = pd.array(np.where(ok, lift, False), dtype="boolean")
     res.loc[bad, "lift_off"] = pd.NA
@@ -286,6 +297,16 @@ def screen_chunk(df, spec):
                                                       if k < fv.n_contacts else np.full(n, np.nan))
     res = pd.concat([res, pd.DataFrame(wide, index=res.index)], axis=1)
     return res
+
+
+def _unknown_shape(name, known):
+    """The reason for an unknown shape name, with a "did you mean" when one is close."""
+    import difflib
+
+    close = difflib.get_close_matches(name.lower(), known, n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return (f"unknown shape; {hint}(library shapes: {', '.join(known)}; or a profile file "
+            f"ending in {', '.join(PROFILE_SUFFIXES)})")
 
 
 def _fmt_err(e):
@@ -440,11 +461,11 @@ def cases_from_wide(wide, fleet):
             d = {"row": sub["row"].to_numpy(), "id": sub["id"].to_numpy(),
                  "vehicle": np.full(len(sub), fv.name, dtype=object),
                  "speed_slot": np.full(len(sub), s + 1, dtype=np.int64),
-                 "speed": sub[pre + "speed"].to_numpy(), "weight": w}
+                 "speed_m_s": sub[pre + "speed"].to_numpy(), "weight": w}
             for q in _QTY[1:]:
-                d[q] = sub[pre + q].to_numpy()
+                d[_CASE_NAME.get(q, q)] = sub[pre + q].to_numpy()
             for k in range(K):
-                d[f"event_peak_c{k + 1}"] = sub[pre + f"event_peak_c{k + 1}"].to_numpy()
+                d[f"event_peak_c{k + 1}_n"] = sub[pre + f"event_peak_c{k + 1}"].to_numpy()
                 d[f"load_ratio_c{k + 1}"] = sub[pre + f"load_ratio_c{k + 1}"].to_numpy()
             f = pd.DataFrame(d)
             f["_order"] = vi * 1000 + s

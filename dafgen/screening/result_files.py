@@ -30,7 +30,7 @@ from dafgen.screening.stream import iter_wide, prepare
 from dafgen.screening.survey import DEFAULT_EXPONENT, GEOMETRIC_RULE
 
 __all__ = ["screen_to_files", "ScreenReport", "geometric_comparison", "output_set",
-           "MAX_LISTED_ERRORS"]
+           "csv_units_header", "CSV_HEADER_LINES", "MAX_LISTED_ERRORS"]
 
 
 @dataclass
@@ -59,7 +59,9 @@ def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=No
     * ``out`` (.parquet): one row per irregularity (as :func:`screen` returns);
     * ``cases_out`` (default ``<out stem>.cases.parquet``): one row per irregularity ×
       vehicle × speed (:data:`CASE_COLUMNS`);
-    * ``csv=True``: CSV copies of both (``.csv`` next to them);
+    * ``csv=True``: CSV copies of both (``.csv`` next to them), opened by
+      :data:`CSV_HEADER_LINES` ``#`` comment lines giving the units and signs
+      (:func:`csv_units_header`; read with ``pandas.read_csv(path, skiprows=4)``);
     * ``geojson`` (default ``<out stem>.geojson`` when the survey has lon/lat, False for
       none): a FeatureCollection of points with the per-irregularity columns;
     * ``figure`` (a .png path, or None): load ratio against depth and width with the
@@ -325,12 +327,51 @@ def _write_parquet(writers, key, path, frame):
     w.write_table(table)
 
 
+CSV_HEADER_LINES = 4
+"""Comment lines (starting with ``#``) before the column names in the CSV copies: read them
+with ``pandas.read_csv(path, skiprows=4)``, or ``comment="#"`` when no cell holds a ``#``."""
+
+
+def csv_units_header(columns, what):
+    """The ``#`` comment lines that open a CSV copy: what it is, the units, the signs, and
+    how to read it (:data:`CSV_HEADER_LINES` lines).
+
+    Parameters
+    ----------
+    columns : sequence of str
+        The table's columns.
+    what : str
+        What one row is, e.g. ``"one row per irregularity"``.
+
+    Returns
+    -------
+    str
+        The lines, each ending in ``\n``.
+    """
+    from dafgen.screening.survey import column_unit
+
+    units = ", ".join(f"{c} [{column_unit(c)}]" for c in columns if column_unit(c))
+    lines = [f"# dafgen screen: {what}. Units are in the column names: _n N, _m_s m/s, "
+             "_kmh km/h, _mm mm, _m m; ratios, damage and rank are dimensionless.",
+             "# F (the paper's Eq. 2 dynamic tire force) is positive when the tire unloads; "
+             "loads are positive pressing on the road (load = static load - F); event peak "
+             "= sup |F| over the whole event.",
+             f"# units: {units}",
+             f"# read with pandas.read_csv(path, skiprows={CSV_HEADER_LINES}) (these "
+             f"{CSV_HEADER_LINES} lines start with '#')"]
+    assert len(lines) == CSV_HEADER_LINES
+    return "".join(line.replace("\n", " ") + "\n" for line in lines)
+
+
 class _CsvWriter:
-    def __init__(self, path):
-        self.f = open(path, "w", newline="")
+    def __init__(self, path, what):
+        self.f = open(path, "w", newline="", encoding="utf-8")
         self.header = True
+        self.what = what
 
     def write(self, frame):
+        if self.header:
+            self.f.write(csv_units_header(list(frame.columns), self.what))
         frame.to_csv(self.f, index=False, header=self.header, lineterminator="\n")
         self.header = False
 
@@ -338,9 +379,13 @@ class _CsvWriter:
         self.f.close()
 
 
+_CSV_WHAT = {"summary_csv": "one row per irregularity (rank 1 = most damaging)",
+             "cases_csv": "one row per irregularity x vehicle x speed"}
+
+
 def _write_csv(writers, key, path, frame):
     if key not in writers:
-        writers[key] = _CsvWriter(path)
+        writers[key] = _CsvWriter(path, _CSV_WHAT[key])
     writers[key].write(frame)
 
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from dafgen.screening.chunk import ScreenSpec, screen_chunk
 from dafgen.screening.fleet import Fleet, load_fleet
-from dafgen.screening.survey import resolve_columns
+from dafgen.screening.survey import MAX_SPEED, SurveyWarning, resolve_columns
 
-__all__ = ["prepare", "iter_wide", "CONNECT_TIMEOUT"]
+__all__ = ["prepare", "iter_wide", "SurveyChecks", "CONNECT_TIMEOUT"]
 
 CONNECT_TIMEOUT = 30.0
 """Seconds to wait for the scheduler given with ``scheduler=`` / ``--scheduler`` before the
@@ -41,6 +41,7 @@ def iter_wide(src, parts, spec, *, dask=False, scheduler=None, n_workers=2, prog
     from dafgen.screening.io import read_part
 
     bar = _progress(src.n_rows, progress)
+    checks = SurveyChecks(src.name, spec.columns)
     try:
         if not dask:
             # one BLAS thread, as on Dask workers (distributed starts them with
@@ -52,13 +53,95 @@ def iter_wide(src, parts, spec, *, dask=False, scheduler=None, n_workers=2, prog
                 with threadpool_limits(limits=1, user_api="blas"):
                     wide = screen_chunk(read_part(src, part), spec)
                 bar.update(part.n_rows)
+                checks.see(wide)
                 yield wide
         else:
             for part, wide in _iter_dask(src, parts, spec, scheduler, n_workers):
                 bar.update(part.n_rows)
+                checks.see(wide)
                 yield wide
     finally:
         bar.close()
+    checks.finish()
+
+
+class SurveyChecks:
+    """Whole-survey checks made as the chunks go by, in the driving process (warnings from
+    Dask workers would be lost): duplicate ids (:class:`~dafgen.screening.survey.SurveyWarning`
+    at the end, naming the first few and the count) and a speed limit in m/s over 70 m/s
+    (one :class:`dafgen.checks.UnitsWarning`: it looks like km/h).
+
+    Memory: 8 bytes per distinct id (a sorted array of 64-bit hashes).
+
+    Parameters
+    ----------
+    name : str
+        The survey, for the messages.
+    columns : dafgen.screening.survey.Columns
+        Which column holds the id and the speed limit.
+    """
+
+    SHOWN = 5
+
+    def __init__(self, name, columns):
+        import numpy as np
+
+        self.name, self.cs = name, columns
+        self.seen = np.zeros(0, dtype=np.uint64)
+        self.dup_hashes = set()
+        self.dup_names = []
+        self.dup_rows = 0
+        self.speed_warned = False
+
+    def see(self, wide):
+        """Take one chunk of :func:`~dafgen.screening.chunk.screen_chunk` output."""
+        import numpy as np
+        import pandas as pd
+
+        from dafgen.checks import warn_implausible
+
+        cs = self.cs
+        if cs.speed_limit is not None and cs.speed_limit_scale == 1.0 and not self.speed_warned:
+            self.speed_warned = warn_implausible(
+                f"column {cs.speed_limit}", wide[cs.speed_limit].to_numpy(dtype=float),
+                MAX_SPEED, "m/s", "it looks like km/h: name the column speed_limit_kmh "
+                "(those rows fail)", where=self.name)
+        ids = wide[cs.id].to_numpy(dtype=object)
+        text = np.asarray(["" if (v is None or v is pd.NA or (isinstance(v, float)
+                                                               and math.isnan(v)))
+                           else str(v).strip() for v in ids], dtype=object)
+        keep = text != ""
+        text = text[keep]
+        if not text.size:
+            return
+        h = pd.util.hash_array(text.astype(object)).astype(np.uint64)
+        _, first = np.unique(h, return_index=True)
+        again = np.isin(h, self.seen)    # seen in an earlier chunk
+        within = np.ones(h.size, bool)
+        within[first] = False            # a later copy inside this chunk
+        dup = again | within
+        for i in np.flatnonzero(dup):
+            self.dup_rows += 1
+            if h[i] not in self.dup_hashes:
+                self.dup_hashes.add(int(h[i]))
+                if len(self.dup_names) < self.SHOWN:
+                    self.dup_names.append(text[i])
+        self.seen = np.union1d(self.seen, h)
+
+    def finish(self):
+        """Warn about the duplicate ids, if any (after the last chunk)."""
+        import warnings
+
+        n = len(self.dup_hashes)
+        if not n:
+            return
+        names = ", ".join(repr(x) for x in self.dup_names)
+        more = f" and {n - len(self.dup_names)} more" if n > len(self.dup_names) else ""
+        ids = "id" if n == 1 else "ids"
+        warnings.warn(f"{self.name}: {n} duplicate {ids} ({names}{more}) on "
+                      f"{self.dup_rows} row(s) after their first; each row is screened on its "
+                      "own: make the ids unique to tell the rows apart", SurveyWarning,
+                      stacklevel=3)
 
 
 def _progress(total, enabled):
