@@ -183,7 +183,8 @@ def test_map_writes_png_with_progress(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr(map_command, "_CHUNK_POINTS", 40)  # several chunks on a small grid
     out_png = tmp_path / "map.png"
     code, out, err = run(capsys, "map", "--vehicle", "half-car", "--shape", "cosine",
-                         "--widths", "0.2:3:12", "--speeds", "5:30:9", "--out", str(out_png))
+                         "--widths", "0.2:3:12", "--speeds", "5:30:9", "--out", str(out_png),
+                         "--quantity", "harmonics")
     assert code == 0
     assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "12 widths × 9 speeds" in out and "2 contact(s) × 4 mode(s)" in out
@@ -325,3 +326,93 @@ def test_map_quantities(capsys, tmp_path, quantity):
     attr = {"event-peak": "event_peak", "passage-peak": "passage_peak",
             "after-peak": "total_peak", "load-ratio": "load_ratio"}[quantity]
     assert vals[0, -1, 0] == pytest.approx(getattr(res, attr)[0], rel=1e-12)
+
+
+def _csv_rows(path):
+    rows = [ln.split(",") for ln in path.read_text().splitlines() if not ln.startswith("#")]
+    return rows[0], rows[1:]
+
+
+def test_map_default_is_the_whole_event_peak(capsys, tmp_path):
+    csv = tmp_path / "m.csv"
+    code, out, err = run(capsys, "map", "--widths", "0.1:1:4", "--speeds", "5:30:3",
+                         "--out", str(tmp_path / "m.png"), "--csv", str(csv))
+    assert code == 0, err
+    assert ": event-peak, 4 widths × 3 speeds" in out
+    head, body = _csv_rows(csv)
+    assert head == ["speed_m_s", "width_m", "contact", "event_peak_n", "lift_off"]
+    qc = models.quarter_car()
+    for r in body:
+        res = qc.pothole("cosine", 0.01, float(r[1]), float(r[0]))
+        assert float(r[3]) == pytest.approx(float(res.event_peak[0]), rel=1e-12)
+
+
+ROAD_TOML = """
+[[feature]]
+position = 5.0
+shape = "cosine"
+depth = 0.02
+width = 0.6
+
+[[feature]]
+position = 12.0
+shape = "triangle"
+depth = -0.015
+width = 1.0
+"""
+
+
+def test_map_along_a_road_with_footprint(capsys, tmp_path):
+    from dafgen import Road
+
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    csv = tmp_path / "r.csv"
+    code, out, err = run(capsys, "map", "--vehicle", "half-car", "--road", str(road),
+                         "--footprint", "0.25", "--speeds", "5:30:6", "--quantity",
+                         "load-ratio", "--out", str(tmp_path / "r.png"), "--csv", str(csv))
+    assert code == 0, err
+    assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
+    head, body = _csv_rows(csv)
+    assert head == ["speed_m_s", "contact", "load_ratio", "lift_off"]
+    assert len(body) == 6 * 2
+    speeds = np.linspace(5, 30, 6)
+    res = models.half_car().traverse(Road.read(road), speeds, footprint=0.25)
+    got = np.array([float(r[2]) for r in body]).reshape(6, 2)
+    assert np.allclose(got, res.load_ratio, rtol=1e-12, atol=0)
+
+
+def test_map_grid_with_footprint(capsys, tmp_path):
+    csv = tmp_path / "f.csv"
+    code, out, err = run(capsys, "map", "--footprint", "0.2", "--widths", "0.2:1:3",
+                         "--speeds", "5:30:4", "--out", str(tmp_path / "f.png"), "--csv",
+                         str(csv))
+    assert code == 0, err
+    head, body = _csv_rows(csv)
+    qc = models.quarter_car()
+    for r in body:
+        res = qc.pothole("cosine", 0.01, float(r[1]), float(r[0]), footprint=0.2)
+        assert float(r[3]) == pytest.approx(float(res.event_peak[0]), rel=1e-12)
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--widths", "0.2:1:3"], "--widths describes a library pothole"),
+    (["--depth", "0.02"], "--depth describes a library pothole"),
+    (["--shape", "triangle"], "--shape/--package do not apply"),
+])
+def test_map_road_refuses_pothole_options(capsys, tmp_path, extra, needle):
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    code, out, err = run(capsys, "map", "--road", str(road), "--speeds", "5:30:3",
+                         "--out", str(tmp_path / "x.png"), *extra)
+    assert code == 2 and needle in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["road.toml"]
+
+
+def test_map_never_overwrites_an_input(capsys, tmp_path):
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    code, out, err = run(capsys, "map", "--road", str(road), "--speeds", "5:30:3",
+                         "--out", str(tmp_path / "x.png"), "--csv", str(road))
+    assert code == 2 and "an output never overwrites an input" in err
+    assert road.read_text() == ROAD_TOML

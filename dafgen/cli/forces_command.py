@@ -25,8 +25,9 @@ import numpy as np
 
 from dafgen.cli.runtime_options import (
     BadInput,
+    add_road_options,
     add_vehicle_options,
-    positive_arg,
+    load_road,
     run_command,
     whole_event_error,
 )
@@ -48,21 +49,7 @@ def register(subparsers):
                     "each optionally with a tire footprint (--footprint L).")
     add_vehicle_options(f, pothole_required=False)
     f.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    src = f.add_mutually_exclusive_group()
-    src.add_argument("--profile", metavar="FILE", default=None,
-                     help="a road profile file (CSV x,z or ERD; heights up positive, a "
-                          "pothole is negative z); t = 0 when the first contact is at its "
-                          "first sample")
-    src.add_argument("--road", metavar="FILE.toml", default=None,
-                     help="a road of features at positions (TOML, [[feature]] tables; see "
-                          "dafgen.Road.read); t = 0 when the first contact is at position 0")
-    f.add_argument("--units", metavar="U", default=None,
-                   help="with --profile: units of x and z (m, mm, cm, km, in, ft; or X,Z e.g. "
-                        "m,mm) when the file does not state them (default m)")
-    f.add_argument("--footprint", metavar="L", type=positive_arg, default=None,
-                   help="tire contact length L [m] > 0 (the road is averaged over L, exactly "
-                        "for library shapes and profiles; t = 0 when the front edge of the "
-                        "first patch is at the road's position 0 / the pothole's start)")
+    add_road_options(f)
     f.add_argument("--history", metavar="FILE.csv", default=None,
                    help="also write the force history F(t) [N] per contact (and the wheel "
                         "loads if the vehicle has a static load) to a CSV file; time origin "
@@ -107,43 +94,12 @@ def _forces(args):
 
 
 def _forces_road(args):
-    """``forces --profile FILE`` / ``--road FILE.toml``: the traverse of a real road."""
-    from dafgen.road.profile import Profile
-    from dafgen.road.road import Road
+    """``forces --profile FILE`` / ``--road FILE.toml`` / ``--footprint L``: the traverse of
+    a road (a library pothole with a footprint is the one-feature road of it)."""
     from dafgen.vehicle.files import load_vehicle
 
     vehicle, label = load_vehicle(args.vehicle)
-    if args.profile is None and args.road is None:  # a library pothole with --footprint
-        from dafgen.library import daf
-
-        shape = args.shape if args.package is None else daf(args.shape, args.package)
-        road = Road([(0.0, shape, args.depth, args.width)])
-        source = {"kind": "road", "file": None,
-                  "description": f"{args.shape} pothole, depth {args.depth:g} m, width "
-                                 f"{args.width:g} m, footprint {args.footprint:g} m"}
-        return _road_output(args, vehicle, label, road, source)
-    for opt in ("depth", "width"):
-        if getattr(args, opt) is not None:
-            raise BadInput(f"--{opt} describes a library pothole; it does not apply with "
-                            "--profile or --road (the file gives the road)")
-    if args.shape != "cosine" or args.package is not None:
-        raise BadInput("--shape/--package do not apply with --profile or --road (a road "
-                        "file names its shapes in its [[feature]] tables)")
-    if args.units is not None and args.road is not None:
-        raise BadInput("--units applies to --profile only (a road file gives units per "
-                        "feature: units = \"mm\")")
-    if args.profile is not None:
-        road = Profile.read(args.profile, units=args.units)
-        source = {"kind": "profile", "file": str(args.profile),
-                  "description": f"profile {args.profile} ({road.x.size} samples, "
-                                 f"{road.width:g} m)"}
-    else:
-        road = Road.read(args.road)
-        source = {"kind": "road", "file": str(args.road),
-                  "description": f"road {args.road}: {len(road.features)} feature(s), "
-                                 f"{road.length:g} m"}
-    if args.footprint is not None:
-        source["description"] += f", footprint {args.footprint:g} m"
+    road, source = load_road(args)
     return _road_output(args, vehicle, label, road, source)
 
 

@@ -1,11 +1,21 @@
-"""``dafgen map``: force maps over a grid of pothole widths × speeds, drawn with matplotlib.
+"""``dafgen map``: the whole-event forces over a grid of pothole widths × speeds, or along
+the speeds for a measured profile or a road, drawn with matplotlib.
 
-``--quantity``: event-peak, passage-peak, after-peak (peaks of |F| [N]), load-ratio
-(max_load / static_load), or harmonics (the amplitude and peak after T_p [N] of every
-harmonic and the peak of the summed force). ``--csv`` writes the grid in long form.
+``--quantity`` (default event-peak): event-peak (the whole event's peak of |F|, the largest
+force, from the first entry on), passage-peak (while some contact is on the pothole),
+after-peak (after the passage only: the paper's quantity), load-ratio (max_load /
+static_load), or harmonics (amplitude and peak after T_p [N] of every harmonic and the peak
+of the summed force: the paper's after-passage maps). ``--csv`` writes the grid in long form.
+
+The case: a library pothole (``--shape``, ``--depth``) over ``--widths`` × ``--speeds``; or a
+profile (``--profile FILE``) or a road (``--road FILE.toml``) along ``--speeds`` (the file
+gives the geometry, so no widths); ``--footprint L`` averages either over the tire's
+contact length.
 
 Sign convention: F is the paper's Eq. (2) dynamic contact force, positive when the tire
-unloads. Units: SI (depth, width m; speed m/s; force N).
+unloads; loads are static_load − F. Result arrays are (S, W, m) (speeds × widths × contacts;
+harmonics (S, W, m, p) with p modes), W = 1 along a road.
+Units: SI (depth, width, footprint m; speed m/s; force N).
 """
 
 from __future__ import annotations
@@ -17,48 +27,74 @@ import numpy as np
 
 from dafgen.cli.runtime_options import (
     BadInput,
+    add_road_options,
     add_vehicle_options,
     depth_arg,
     grid_arg,
+    load_road,
     run_command,
 )
 
-__all__ = ["register", "map_forces", "map_event", "map_bytes", "QUANTITIES",
-           "MAP_MEMORY_FRACTION"]
+__all__ = ["register", "map_forces", "map_event", "map_road", "map_bytes", "QUANTITIES",
+           "MAP_MEMORY_FRACTION", "DEFAULT_DEPTH", "progress_line_open"]
 
 QUANTITIES = ("harmonics", "event-peak", "passage-peak", "after-peak", "load-ratio")
+"""What ``--quantity`` can map; the default is event-peak."""
+
+DEFAULT_DEPTH = 0.01
+"""Pothole depth [m] of a map without ``--depth``."""
+
+_ATTR = {"event-peak": "event_peak", "passage-peak": "passage_peak",
+         "after-peak": "total_peak", "load-ratio": "load_ratio"}
 
 
 def register(subparsers):
-    """Add the ``map`` subcommand to ``dafgen``'s subparsers."""
+    """Add the ``map`` subcommand to ``dafgen``'s subparsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The object ``ArgumentParser.add_subparsers`` returned.
+    """
     m = subparsers.add_parser(
-        "map", help="force maps over widths × speeds (PNG)",
-        description="Over a grid of pothole widths [m] × speeds [m/s], per contact point: "
-                    "--quantity harmonics (default) draws the amplitude [N] and peak after T_p "
-                    "[N] of every mode and the peak of the summed force; event-peak, "
-                    "passage-peak and after-peak draw that peak of |F| [N]; load-ratio draws "
-                    "max_load/static_load. Cells where the tire lifts off (min load < 0) are "
-                    "hatched.")
+        "map", help="whole-event force maps over widths × speeds, or along speeds for a "
+                    "profile or road (PNG)",
+        description="Per contact point, over a grid of pothole widths [m] × speeds [m/s] "
+                    "(or along the speeds for --profile / --road): --quantity event-peak "
+                    "(default) draws the whole event's peak of |F| [kN], the largest force; "
+                    "passage-peak the peak while a contact is on the pothole; after-peak the "
+                    "peak after the passage (T_p) only, the paper's quantity; load-ratio "
+                    "max_load/static_load; harmonics the amplitude and peak after T_p of "
+                    "every mode and the peak of the summed force. Cells where the tire lifts "
+                    "off (min load < 0) are hatched (marked along a road). F is Eq. (2), "
+                    "positive when the tire unloads.")
     add_vehicle_options(m, one_case=False)
-    m.add_argument("--depth", type=depth_arg, default=0.01,
-                   help="peak-to-peak depth a [m] (default 0.01; forces scale with it)")
-    m.add_argument("--widths", type=grid_arg, required=True, metavar="A:B:N",
-                   help="N widths from A to B [m]")
+    m.add_argument("--depth", type=depth_arg, default=None,
+                   help=f"peak-to-peak depth a [m] of the library pothole (default "
+                        f"{DEFAULT_DEPTH:g}; > 0 a depression, < 0 a bump; not with "
+                        "--profile/--road)")
+    m.add_argument("--widths", type=grid_arg, default=None, metavar="A:B:N",
+                   help="N widths from A to B [m] (needed for a library pothole; not with "
+                        "--profile/--road)")
     m.add_argument("--speeds", type=grid_arg, required=True, metavar="A:B:N",
                    help="N speeds from A to B [m/s]")
+    add_road_options(m, time_origin=False)
     m.add_argument("--out", default="map.png",
                    help="output figure (default map.png); the extension picks the format "
                         "(png, pdf, svg, jpg, … whatever matplotlib can write); checked "
                         "before computing")
     m.add_argument("--csv", metavar="FILE", default=None,
                    help="also write the grid in long form (one row per speed × width × "
-                        "contact [× mode]) to a CSV file")
+                        "contact [× mode]; forces in N) to a CSV file")
     m.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes for the whole-event quantities (default: this process)")
     m.add_argument("--no-total", action="store_true",
-                   help="skip the summed-force peak (the slow, numerical part)")
-    m.add_argument("--quantity", default="harmonics", choices=QUANTITIES,
-                   help="what to map (default harmonics: amplitude and peak per mode)")
+                   help="with --quantity harmonics: skip the summed-force peak (the slow, "
+                        "numerical part)")
+    m.add_argument("--quantity", default="event-peak", choices=QUANTITIES,
+                   help="what to map (default event-peak: the whole event's peak of |F| "
+                        "[N]; after-peak and harmonics: after the passage only, the paper's "
+                        "quantities)")
     m.set_defaults(func=_map)
 
 
@@ -120,32 +156,195 @@ class _Progress:
             self.stream.flush()
 
 
-def map_forces(vehicle, shape, depth, widths, speeds, total=True, progress=None):
-    """Amplitude, peak (per harmonic) and summed-force peak over widths × speeds.
+# ---------------------------------------------------------------------- the grids
+def _grid_chunks(vehicle, shape, depth, widths, speeds, rows, footprint, workers, take,
+                 progress):
+    """Call ``take(speed slice, width index or slice(None), response)`` chunk by chunk:
+    ``rows`` speeds at a time, all widths in one call (a response of batch (s, W)), or
+    with a footprint one width at a time (batch (s,): ``vehicle.pothole`` with a footprint
+    takes one width)."""
+    S = len(speeds)
+    for s0 in range(0, S, rows):
+        sl = slice(s0, min(S, s0 + rows))
+        if footprint is None:
+            take(sl, slice(None), vehicle.pothole(shape, depth, widths[None, :],
+                                                  speeds[sl, None], workers=workers))
+        else:
+            for k, b in enumerate(widths):
+                take(sl, k, vehicle.pothole(shape, depth, float(b), speeds[sl],
+                                            footprint=footprint, workers=workers))
+        if progress is not None:
+            progress()
 
-    Returns (amplitude, peak, total_peak) with shapes (S, W, m, p), (S, W, m, p), (S, W, m)
-    [N] (or None for total_peak if ``total`` is False); S = len(speeds) [m/s],
-    W = len(widths) [m]. The grid is processed in chunks of speed rows; ``progress`` (a
-    callable with no argument) is called after each chunk.
+
+def map_forces(vehicle, shape, depth, widths, speeds, total=True, progress=None,
+               footprint=None):
+    """Amplitude, peak (per harmonic) and summed-force peak after T_p over widths × speeds.
+
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+    shape : str or module
+        Library shape name or generated DAF module.
+    depth : float
+        Peak-to-peak depth a [m] (> 0 a depression).
+    widths, speeds : numpy.ndarray
+        W widths b [m] and S speeds v [m/s] (1-D).
+    total : bool
+        Also the peak of the summed force (the slow, numerical part).
+    progress : callable, optional
+        Called with no argument after each chunk of speed rows.
+    footprint : float, optional
+        Tire contact length L [m]: the road averaged over L (one width per call).
+
+    Returns
+    -------
+    amplitude, peak : numpy.ndarray
+        (S, W, m, p) [N], per contact and mode, after T_p.
+    total_peak : numpy.ndarray or None
+        (S, W, m) [N], the summed force's peak of |F| after T_p (None if not ``total``).
     """
     W, S = len(widths), len(speeds)
     m, p = vehicle.n_contacts, vehicle.n_modes
     amp = np.empty((S, W, m, p))
     peak = np.empty((S, W, m, p))
     tot = np.empty((S, W, m)) if total else None
-    rows = max(1, _CHUNK_POINTS // W)
-    for s0 in range(0, S, rows):
-        sl = slice(s0, min(S, s0 + rows))
-        res = vehicle.pothole(shape, depth, widths[None, :], speeds[sl, None])
-        amp[sl] = res.amplitude
-        peak[sl] = res.peak
+
+    def take(sl, col, res):
+        amp[sl, col] = res.amplitude
+        peak[sl, col] = res.peak
         if total:
-            tot[sl] = res.total_peak
-        if progress is not None:
-            progress()
+            tot[sl, col] = res.total_peak
+
+    rows = max(1, _CHUNK_POINTS // W)
+    _grid_chunks(vehicle, shape, depth, widths, speeds, rows, footprint, None, take, progress)
     return amp, peak, tot
 
 
+def _event_rows(W, workers):
+    """Speed rows per chunk of a W-wide whole-event map: _EVENT_CHUNK_POINTS points in one
+    process, workers × dafgen.vehicle.response.TASK_CASES with several (one task per process)."""
+    chunk = _EVENT_CHUNK_POINTS
+    if workers is not None and workers > 1:
+        from dafgen.vehicle.response import TASK_CASES
+
+        chunk = workers * TASK_CASES
+    return max(1, chunk // W)
+
+
+def _check_quantity(vehicle, quantity):
+    if quantity not in QUANTITIES[1:]:
+        raise ValueError(f"quantity must be one of {', '.join(QUANTITIES[1:])}; got "
+                         f"{quantity!r}")
+    if quantity == "load-ratio" and vehicle.static_load is None:
+        raise ValueError("--quantity load-ratio needs the vehicle's static load: add "
+                         "static_load = [N per contact] to the vehicle file")
+
+
+def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, workers=None,
+              footprint=None):
+    """One whole-event quantity over widths × speeds.
+
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+    shape : str or module
+        Library shape name or generated DAF module.
+    depth : float
+        Peak-to-peak depth a [m] (> 0 a depression).
+    widths, speeds : numpy.ndarray
+        W widths b [m] and S speeds v [m/s] (1-D).
+    quantity : str
+        "event-peak", "passage-peak", "after-peak" (peaks of |F| [N]) or "load-ratio"
+        (max_load / static_load [-]).
+    progress : callable, optional
+        Called with no argument after each chunk of speed rows.
+    workers : int, optional
+        Processes for the search, in chunks of workers ×
+        ``dafgen.vehicle.response.TASK_CASES`` points.
+    footprint : float, optional
+        Tire contact length L [m]: the road averaged over L (one width per call).
+
+    Returns
+    -------
+    values : numpy.ndarray
+        (S, W, m).
+    lift_off : numpy.ndarray or None
+        (S, W, m) bool, min wheel load < 0; None without a static load.
+    """
+    _check_quantity(vehicle, quantity)
+    W, S = len(widths), len(speeds)
+    m = vehicle.n_contacts
+    vals = np.empty((S, W, m))
+    lift = np.empty((S, W, m), dtype=bool) if vehicle.static_load is not None else None
+    attr = _ATTR[quantity]
+
+    def take(sl, col, res):
+        vals[sl, col] = getattr(res, attr)
+        if lift is not None:
+            lift[sl, col] = res.lift_off
+
+    _grid_chunks(vehicle, shape, depth, widths, speeds, _event_rows(W, workers), footprint,
+                 workers, take, progress)
+    return vals, lift
+
+
+def map_road(vehicle, road, speeds, quantity, footprint=None, total=True, progress=None,
+             workers=None):
+    """One quantity of the traverse of ``road`` along the speeds.
+
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+    road : dafgen.Road or dafgen.Profile
+    speeds : numpy.ndarray
+        S speeds v [m/s] (1-D).
+    quantity : str
+        One of :data:`QUANTITIES`.
+    footprint : float, optional
+        Tire contact length L [m].
+    total : bool
+        With "harmonics": also the summed force's peak after T_p.
+    progress : callable, optional
+        Called with no argument after each chunk of speeds.
+    workers : int, optional
+        Processes for the whole-event search.
+
+    Returns
+    -------
+    tuple
+        "harmonics": (amplitude (S, 1, m, p), peak (S, 1, m, p), total_peak (S, 1, m) or
+        None) [N]; otherwise (values (S, 1, m), lift_off (S, 1, m) bool or None), as
+        :func:`map_forces` and :func:`map_event` with one width.
+    """
+    S = len(speeds)
+    m, p = vehicle.n_contacts, vehicle.n_modes
+    harm = quantity == "harmonics"
+    if not harm:
+        _check_quantity(vehicle, quantity)
+    out = ([np.empty((S, 1, m, p)), np.empty((S, 1, m, p)),
+            np.empty((S, 1, m)) if total else None] if harm else
+           [np.empty((S, 1, m)),
+            np.empty((S, 1, m), dtype=bool) if vehicle.static_load is not None else None])
+    rows = max(1, _CHUNK_POINTS) if harm else _event_rows(1, workers)
+    for s0 in range(0, S, rows):
+        sl = slice(s0, min(S, s0 + rows))
+        res = vehicle.traverse(road, speeds[sl], footprint=footprint,
+                               workers=None if harm else workers)
+        if harm:
+            out[0][sl, 0], out[1][sl, 0] = res.amplitude, res.peak
+            if total:
+                out[2][sl, 0] = res.total_peak
+        else:
+            out[0][sl, 0] = getattr(res, _ATTR[quantity])
+            if out[1] is not None:
+                out[1][sl, 0] = res.lift_off
+        if progress is not None:
+            progress()
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------- the command
 def _map(args):
     try:
         _check_map_outputs(args)
@@ -169,13 +368,31 @@ def _check_map_outputs(args):
     formats = Figure().canvas.get_supported_filetypes()
     if ext not in formats:
         raise BadInput(f"--out {args.out}: "
-                        + (f"unknown figure format {ext!r}" if ext else "no file extension")
-                        + f"; use one of {', '.join('.' + f for f in sorted(formats))}")
+                       + (f"unknown figure format {ext!r}" if ext else "no file extension")
+                       + f"; use one of {', '.join('.' + f for f in sorted(formats))}")
     args.out_format = ext
     if args.csv is not None:
         folder = os.path.dirname(os.path.abspath(args.csv))
         if not os.path.isdir(folder):
             raise BadInput(f"--csv {args.csv}: the folder {folder} does not exist")
+    inputs = [f for f in (args.profile, args.road, args.vehicle) if f and os.path.isfile(f)]
+    for opt, out in (("--out", args.out), ("--csv", args.csv)):
+        if out is not None and any(_same_file(out, f) for f in inputs):
+            raise BadInput(f"{opt} {out}: that is an input file; an output never overwrites "
+                           "an input")
+
+
+def _same_file(a, b):
+    import os
+
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _road_mode(args):
+    return args.profile is not None or args.road is not None
 
 
 MAP_MEMORY_FRACTION = 0.5
@@ -211,8 +428,9 @@ def _check_map_memory(args):
     try:
         vehicle, _ = load_vehicle(args.vehicle)
     except ValueError:
-        return  # reported by _setup
-    W, S = len(args.widths), len(args.speeds)
+        return  # reported by setup
+    W = 1 if _road_mode(args) or args.widths is None else len(args.widths)
+    S = len(args.speeds)
     m, p = vehicle.n_contacts, vehicle.n_modes
     need = map_bytes(W * S, m, p, args.quantity, args.csv is not None)
     have = MAP_MEMORY_FRACTION * _available_memory()
@@ -229,208 +447,72 @@ def _check_map_memory(args):
 _EVENT_CHUNK_POINTS = 2000  # grid points per chunk for the whole-event quantities
 
 
-def _event_rows(W, workers):
-    """Speed rows per chunk of a W-wide whole-event map: _EVENT_CHUNK_POINTS points in one
-    process, workers × dafgen.vehicle.response.TASK_CASES with several (one task per process)."""
-    chunk = _EVENT_CHUNK_POINTS
-    if workers is not None and workers > 1:
-        from dafgen.vehicle.response import TASK_CASES
-
-        chunk = workers * TASK_CASES
-    return max(1, chunk // W)
-
-
-def map_event(vehicle, shape, depth, widths, speeds, quantity, progress=None, workers=None):
-    """One whole-event quantity over widths × speeds (``workers``: processes for the
-    search, in chunks of workers × dafgen.vehicle.response.TASK_CASES points).
-
-    ``quantity``: "event-peak", "passage-peak", "after-peak" (|F| peaks [N]) or
-    "load-ratio" (max_load / static_load). Returns (values (S, W, m), lift_off (S, W, m)
-    bool, or None without a static load); S = len(speeds) [m/s], W = len(widths) [m].
-    """
-    if quantity not in QUANTITIES[1:]:
-        raise ValueError(f"quantity must be one of {', '.join(QUANTITIES[1:])}; got "
-                         f"{quantity!r}")
-    if quantity == "load-ratio" and vehicle.static_load is None:
-        raise ValueError("--quantity load-ratio needs the vehicle's static load: add "
-                         "static_load = [N per contact] to the vehicle file")
-    W, S = len(widths), len(speeds)
-    m = vehicle.n_contacts
-    vals = np.empty((S, W, m))
-    lift = np.empty((S, W, m), dtype=bool) if vehicle.static_load is not None else None
-    rows = _event_rows(W, workers)
-    attr = {"event-peak": "event_peak", "passage-peak": "passage_peak",
-            "after-peak": "total_peak", "load-ratio": "load_ratio"}[quantity]
-    for s0 in range(0, S, rows):
-        sl = slice(s0, min(S, s0 + rows))
-        res = vehicle.pothole(shape, depth, widths[None, :], speeds[sl, None],
-                              workers=workers)
-        vals[sl] = getattr(res, attr)
-        if lift is not None:
-            lift[sl] = res.lift_off
-        if progress is not None:
-            progress()
-    return vals, lift
-
-
 def _map_body(args, vehicle, label, shape):
-    import matplotlib
+    from dafgen.cli import map_figures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if args.quantity != "harmonics":
-        return _map_event_body(args, vehicle, label, shape, plt)
-    W, S = len(args.widths), len(args.speeds)
-    total = not args.no_total
-    chunks = math.ceil(S / max(1, _CHUNK_POINTS // W))
-    bar = _Progress(chunks, f"map {W}×{S}")
-    amp, peak, tot = map_forces(vehicle, shape, args.depth, args.widths, args.speeds,
-                                total=total, progress=bar.step)
-    m, p = vehicle.n_contacts, vehicle.n_modes
-    cols = p + (1 if total else 0)
-    fig, axes = plt.subplots(2 * m, cols, figsize=(3.6 * cols, 2.9 * 2 * m), squeeze=False,
-                             sharex=True, sharey=True)
-    freq = vehicle.frequency_hz
-    for i in range(m):
-        for j in range(p):
-            for r, (data, what) in enumerate(((amp, "amplitude"), (peak, "peak after T_p"))):
-                ax = axes[2 * i + r, j]
-                _panel(fig, ax, args, data[:, :, i, j] / 1e3,
-                       f"contact {i + 1}, mode {j + 1} ({freq[j]:.3g} Hz)\n{what} [kN]")
-        if total:
-            _panel(fig, axes[2 * i, p], args, tot[:, :, i] / 1e3,
-                   f"contact {i + 1}, summed force\npeak after T_p [kN]")
-            axes[2 * i + 1, p].axis("off")
-            axes[2 * i, p].tick_params(labelbottom=True)
-            axes[2 * i, p].set_xlabel("width b [m]")
-    for ax in axes[-1]:
-        ax.set_xlabel("width b [m]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("speed v [m/s]")
-    fig.suptitle(f"{label}, {args.shape} pothole, depth {args.depth:g} m")
-    fig.tight_layout()
-    _save_figure(fig, args)
-    plt.close(fig)
-    if args.csv is not None:
-        _map_csv_harmonics(args, amp, peak, tot)
-    print(f"wrote {args.out}{_csv_note(args)}: {W} widths × {S} speeds, {m} contact(s) × "
-          f"{p} mode(s); "
-          f"largest amplitude {amp.max():.6g} N, largest peak {peak.max():.6g} N"
-          + (f", largest summed peak {tot.max():.6g} N" if total else ""))
-    return 0
-
-
-def _map_event_body(args, vehicle, label, shape, plt):
-    W, S = len(args.widths), len(args.speeds)
     workers = args.workers
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise BadInput(f"--workers must be an integer ≥ 1; got {workers}")
-    chunks = math.ceil(S / _event_rows(W, workers))
-    bar = _Progress(chunks, f"map {W}×{S}")
-    vals, lift = map_event(vehicle, shape, args.depth, args.widths, args.speeds,
-                           args.quantity, progress=bar.step, workers=workers)
-    m = vehicle.n_contacts
-    ratio = args.quantity == "load-ratio"
-    fig, axes = plt.subplots(1, m, figsize=(4.6 * m, 3.8), squeeze=False)
-    what = {"event-peak": "event peak |F| [kN]", "passage-peak": "passage peak |F| [kN]",
-            "after-peak": "peak |F| after T_p [kN]",
-            "load-ratio": "max load / static load"}[args.quantity]
-    for i in range(m):
-        ax = axes[0, i]
-        _panel(fig, ax, args, vals[:, :, i] if ratio else vals[:, :, i] / 1e3,
-               f"contact {i + 1}: {what}")
-        if lift is not None and np.any(lift[:, :, i]):
-            ax.contourf(args.widths, args.speeds, lift[:, :, i].astype(float),
-                        levels=[0.5, 1.5], colors="none", hatches=["////"])
-            ax.contour(args.widths, args.speeds, lift[:, :, i].astype(float), levels=[0.5],
-                       colors="white", linewidths=0.8)
-        ax.set_xlabel("width b [m]")
-    axes[0, 0].set_ylabel("speed v [m/s]")
-    note = "; hatched: lift-off (min load < 0)" if lift is not None and lift.any() else ""
-    fig.suptitle(f"{label}, {args.shape} pothole, depth {args.depth:g} m{note}", fontsize=10)
-    fig.tight_layout()
-    _save_figure(fig, args)
-    plt.close(fig)
+    harm = args.quantity == "harmonics"
+    total = harm and not args.no_total
+    S = len(args.speeds)
+    if _road_mode(args):
+        road, source = load_road(args)
+        what = source["description"]
+        chunks = math.ceil(S / (_CHUNK_POINTS if harm else _event_rows(1, workers)))
+        bar = _Progress(chunks, f"map {S} speeds")
+        data = map_road(vehicle, road, args.speeds, args.quantity, footprint=args.footprint,
+                        total=total, progress=bar.step, workers=workers)
+        widths = None
+    else:
+        if args.widths is None:
+            raise BadInput("a library pothole needs --widths A:B:N (or give --profile FILE or "
+                           "--road FILE.toml)")
+        if args.units is not None:
+            raise BadInput("--units applies only with --profile")
+        if args.depth is None:
+            args.depth = DEFAULT_DEPTH
+        widths = args.widths
+        W = len(widths)
+        what = (f"{args.shape} pothole, depth {args.depth:g} m"
+                + (f", footprint {args.footprint:g} m" if args.footprint else ""))
+        rows = max(1, _CHUNK_POINTS // W) if harm else _event_rows(W, workers)
+        bar = _Progress(math.ceil(S / rows), f"map {W}×{S}")
+        if harm:
+            data = map_forces(vehicle, shape, args.depth, widths, args.speeds, total=total,
+                              progress=bar.step, footprint=args.footprint)
+        else:
+            data = map_event(vehicle, shape, args.depth, widths, args.speeds, args.quantity,
+                             progress=bar.step, workers=workers, footprint=args.footprint)
+    for arr in data:
+        if arr is not None:
+            map_figures.finite_or_raise(f"the {args.quantity} map", arr)
+    title = f"{label}, {what}"
+    fig = map_figures.draw(args.quantity, widths, args.speeds, data, vehicle.frequency_hz,
+                           title)
+    map_figures.save_figure(fig, args.out, args.out_format)
     if args.csv is not None:
-        _map_csv_event(args, vals, lift)
-    n_lift = int(lift.any(axis=2).sum()) if lift is not None else 0
-    unit = "" if ratio else " N"
-    print(f"wrote {args.out}{_csv_note(args)}: {args.quantity}, {W} widths × {S} speeds, "
-          f"{m} contact(s); "
-          f"largest {vals.max():.6g}{unit}; lift-off in {n_lift} of {W * S} cells")
+        csv = map_figures.csv_text(args, what, widths, data)
+        from dafgen.outputs import atomic_write_text
+
+        atomic_write_text(args.csv, csv)
+    print(_summary(args, vehicle, widths, data, what))
     return 0
 
 
-def _save_figure(fig, args):
-    """Write the figure whole (temp file in the same folder, then os.replace)."""
-    import os
-    import tempfile
-
-    folder = os.path.dirname(os.path.abspath(args.out))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".map.", suffix=".tmp")
-    os.close(fd)
-    try:
-        meta = {"Software": None} if args.out_format == "png" else None
-        fig.savefig(tmp, dpi=100, format=args.out_format, metadata=meta)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, args.out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _csv_note(args):
-    return "" if args.csv is None else f" and {args.csv}"
-
-
-def _csv_header(args, what):
-    return [f"# dafgen map --csv: vehicle {args.vehicle}, shape {args.shape}, depth "
-            f"{args.depth:g} m (> 0 a depression); {what}",
-            "# F = Eq. (2) dynamic contact force [N], positive when the tire unloads; peaks "
-            "are of |F|; SI units (speed m/s, width m, forces N)"]
-
-
-def _map_csv_harmonics(args, amp, peak, tot):
-    from dafgen.outputs import atomic_write_text
-
-    S, W, m, p = amp.shape
-    rows = _csv_header(args, "per harmonic: amplitude and peak of |F| after T_p; mode "
-                             "'sum': peak of the summed force after T_p")
-    rows.append("speed_m_s,width_m,contact,mode,amplitude_n,peak_after_t_p_n")
-    for a in range(S):
-        for b in range(W):
-            pre = f"{float(args.speeds[a])!r},{float(args.widths[b])!r}"
-            for i in range(m):
-                for j in range(p):
-                    rows.append(f"{pre},{i + 1},{j + 1},{float(amp[a, b, i, j])!r},"
-                                f"{float(peak[a, b, i, j])!r}")
-                if tot is not None:
-                    rows.append(f"{pre},{i + 1},sum,,{float(tot[a, b, i])!r}")
-    atomic_write_text(args.csv, "\n".join(rows) + "\n")
-
-
-def _map_csv_event(args, vals, lift):
-    from dafgen.outputs import atomic_write_text
-
-    S, W, m = vals.shape
-    col = args.quantity.replace("-", "_") + ("" if args.quantity == "load-ratio" else "_n")
-    rows = _csv_header(args, f"{args.quantity} over the whole event (t = 0 at the first "
-                             "contact's entry); lift_off: min wheel load < 0 (empty without "
-                             "a static load)")
-    rows.append(f"speed_m_s,width_m,contact,{col},lift_off")
-    for a in range(S):
-        for b in range(W):
-            for i in range(m):
-                lo = "" if lift is None else str(bool(lift[a, b, i])).lower()
-                rows.append(f"{float(args.speeds[a])!r},{float(args.widths[b])!r},{i + 1},"
-                            f"{float(vals[a, b, i])!r},{lo}")
-    atomic_write_text(args.csv, "\n".join(rows) + "\n")
-
-
-def _panel(fig, ax, args, data, title):
-    mesh = ax.pcolormesh(args.widths, args.speeds, data, shading="auto", cmap="viridis")
-    fig.colorbar(mesh, ax=ax)
-    ax.set_title(title, fontsize=9)
-
+def _summary(args, vehicle, widths, data, what):
+    m, p, S = vehicle.n_contacts, vehicle.n_modes, len(args.speeds)
+    csv = "" if args.csv is None else f" and {args.csv}"
+    where = (f"{len(widths)} widths × {S} speeds" if widths is not None else
+             f"{S} speeds, {what}")
+    if args.quantity == "harmonics":
+        amp, peak, tot = data
+        return (f"wrote {args.out}{csv}: {where}, {m} contact(s) × {p} mode(s); "
+                f"largest amplitude {amp.max():.6g} N, largest peak {peak.max():.6g} N"
+                + (f", largest summed peak {tot.max():.6g} N" if tot is not None else ""))
+    vals, lift = data
+    n_lift = int(lift.any(axis=2).sum()) if lift is not None else 0
+    unit = "" if args.quantity == "load-ratio" else " N"
+    cells = f"{vals.shape[0] * vals.shape[1]} cells" if widths is not None else f"{S} speeds"
+    return (f"wrote {args.out}{csv}: {args.quantity}, {where}, {m} contact(s); "
+            f"largest {vals.max():.6g}{unit}; lift-off in {n_lift} of {cells}")

@@ -150,3 +150,127 @@ def whole_event_error(shape):
         return str(exc)
     return None
 
+
+
+# ---------------------------------------------------------------------- roads
+def add_road_options(p, time_origin=True):
+    """Add ``--profile``, ``--road``, ``--units`` and ``--footprint`` to parser ``p``.
+
+    The road replaces the library pothole (``--shape``, ``--depth``, ``--width``); a
+    footprint applies to both.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        A subcommand's parser.
+    time_origin : bool
+        Name the time origin in the help texts (for the commands that print times).
+    """
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--profile", metavar="FILE", default=None,
+                     help="a road profile file (CSV x,z or ERD; heights up positive, a "
+                          "pothole is negative z)"
+                          + ("; t = 0 when the first contact is at its first sample"
+                             if time_origin else ""))
+    src.add_argument("--road", metavar="FILE.toml", default=None,
+                     help="a road of features at positions (TOML, [[feature]] tables; see "
+                          "dafgen.Road.read)"
+                          + ("; t = 0 when the first contact is at position 0"
+                             if time_origin else ""))
+    p.add_argument("--units", metavar="U", default=None,
+                   help="with --profile: units of x and z (m, mm, cm, km, in, ft; or X,Z e.g. "
+                        "m,mm) when the file does not state them (default m)")
+    p.add_argument("--footprint", metavar="L", type=positive_arg, default=None,
+                   help="tire contact length L [m] > 0 (the road is averaged over L, exactly "
+                        "for library shapes and profiles"
+                        + ("; t = 0 when the front edge of the first patch is at the road's "
+                           "position 0 / the pothole's start)" if time_origin else ")"))
+
+
+def uses_road(args):
+    """True when the case is a road (``--profile``, ``--road``, or ``--footprint`` on a
+    library pothole) rather than the plain library pothole.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of a command that has :func:`add_road_options`.
+
+    Returns
+    -------
+    bool
+    """
+    return (args.profile is not None or args.road is not None
+            or args.footprint is not None)
+
+
+def load_road(args, depth=None, width=None):
+    """The road of the case and its description, from ``--profile`` / ``--road`` or, with
+    ``--footprint`` alone, the one-feature road of the library pothole at position 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options (``profile``, ``road``, ``units``, ``footprint``, ``shape``,
+        ``package``, and the pothole's ``depth``/``width`` if the command has them).
+    depth, width : float, optional
+        The library pothole's depth and width [m] (default ``args.depth``/``args.width``);
+        only used without ``--profile``/``--road``.
+
+    Returns
+    -------
+    road : dafgen.Road or dafgen.Profile
+        Not yet averaged over the footprint (``traverse`` does that).
+    source : dict
+        ``kind`` ("profile" or "road"), ``file`` (None for a library pothole) and a
+        one-line ``description`` (with the footprint, if any).
+
+    Raises
+    ------
+    BadInput
+        For options that do not go together (``--depth`` with ``--profile``, ``--units``
+        with ``--road``, ...); the reader's ValueError for a bad file.
+    """
+    from dafgen.road.profile import Profile
+    from dafgen.road.road import Road
+
+    depth = getattr(args, "depth", None) if depth is None else depth
+    width = getattr(args, "width", None) if width is None else width
+    if args.profile is None and args.road is None:  # a library pothole with --footprint
+        if args.units is not None:
+            raise BadInput("--units applies only with --profile")
+        from dafgen.library import daf
+
+        package = "generated" if args.package is None else import_package(args.package)
+        try:
+            shape = daf(args.shape, package)
+        except ValueError as exc:
+            raise BadInput(f"--shape: {exc}{local_hint(args)}") from None
+        road = Road([(0.0, shape, depth, width)])
+        source = {"kind": "road", "file": None,
+                  "description": f"{args.shape} pothole, depth {depth:g} m, width "
+                                 f"{width:g} m"}
+    else:
+        for opt in ("depth", "width", "widths"):
+            if getattr(args, opt, None) is not None:
+                raise BadInput(f"--{opt} describes a library pothole; it does not apply "
+                               "with --profile or --road (the file gives the road)")
+        if args.shape != "cosine" or args.package is not None:
+            raise BadInput("--shape/--package do not apply with --profile or --road (a road "
+                           "file names its shapes in its [[feature]] tables)")
+        if args.units is not None and args.road is not None:
+            raise BadInput("--units applies to --profile only (a road file gives units per "
+                           "feature: units = \"mm\")")
+        if args.profile is not None:
+            road = Profile.read(args.profile, units=args.units)
+            source = {"kind": "profile", "file": str(args.profile),
+                      "description": f"profile {args.profile} ({road.x.size} samples, "
+                                     f"{road.width:g} m)"}
+        else:
+            road = Road.read(args.road)
+            source = {"kind": "road", "file": str(args.road),
+                      "description": f"road {args.road}: {len(road.features)} feature(s), "
+                                     f"{road.length:g} m"}
+    if args.footprint is not None:
+        source["description"] += f", footprint {args.footprint:g} m"
+    return road, source
