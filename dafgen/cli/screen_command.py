@@ -188,6 +188,8 @@ def _print_summary(args, r):
     if r.removed:
         print("removed  " + ", ".join(r.removed) + " (left by an earlier run into the same "
               "output name, not written by this one)")
+    if r.removed_temps:
+        print(f"cleaned  {len(r.removed_temps)} temporary file(s) left by killed runs")
 
 
 def _depth_width_mm(top):

@@ -34,7 +34,7 @@ from pathlib import Path
 from dafgen.outputs import AtomicFile  # noqa: F401  (re-exported; it lived here)
 
 __all__ = ["SurveyError", "SurveySource", "open_survey", "plan_parts", "read_part",
-           "AtomicFile", "FIELD_COUNT"]
+           "FIELD_COUNT"]
 
 FIELD_COUNT = "__field_count__"
 """Hidden column: for a CSV line whose field count differs from the header's, the message."""
