@@ -59,7 +59,7 @@ def test_any_cells_give_a_result_or_an_error_per_row(fleet, cells):
     out = screen(df, fleet)
     assert list(out["row"]) == list(range(1, len(cells) + 1))
     for (d, w, s), err in zip(cells, out["error"]):
-        shape_ok = (s.strip() or "cosine") in known_shapes()
+        shape_ok = s.strip() in known_shapes()   # an empty cell is a bad row, not cosine
         # pandas' own float parser is the screening's: texts Python's float() refuses
         # but pandas accepts (or vice versa) are not the point here, so skip them
         dv, wv = _valid_number(d, 1.0), _valid_number(w, 50.0, lo=1e-6)
@@ -74,3 +74,44 @@ def test_any_cells_give_a_result_or_an_error_per_row(fleet, cells):
             assert "width=" in err
         if not shape_ok:
             assert "shape=" in err
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.sampled_from(["A", "B", "C", "a", "A ", "1", "01", "", "x" * 40, "é"]),
+                max_size=30),
+       st.integers(1, 7))
+def test_duplicate_ids_found_whatever_the_chunks(ids, chunk):
+    """SurveyChecks, chunk by chunk, against collections.Counter over the whole column: the
+    same duplicate count, the same number of repeated rows, the first few names in order of
+    their first repeat (ids are compared stripped; empty ids are a row error, not a
+    duplicate)."""
+    import collections
+    import warnings
+
+    from dafgen.screening.stream import SurveyChecks
+    from dafgen.screening.survey import Columns, SurveyWarning
+
+    cs = Columns(id="id", depth="depth", depth_scale=1.0, width="width", width_scale=1.0)
+    checks = SurveyChecks("s.csv", cs)
+    for a in range(0, len(ids), chunk):
+        checks.see(pd.DataFrame({"id": pd.Series(ids[a:a + chunk], dtype=object)}))
+    stripped = [i.strip() for i in ids if i.strip()]
+    count = collections.Counter(stripped)
+    dups = {k for k, v in count.items() if v > 1}
+    seen, order = set(), []
+    for i in stripped:
+        if i in seen and i not in order:
+            order.append(i)
+        seen.add(i)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        checks.finish()
+    if not dups:
+        assert rec == []
+        return
+    (w,) = rec
+    assert w.category is SurveyWarning
+    msg = str(w.message)
+    assert msg.startswith(f"s.csv: {len(dups)} duplicate id")
+    assert f"on {sum(count[k] - 1 for k in dups)} row(s)" in msg
+    assert "(" + ", ".join(repr(x) for x in order[:5]) in msg
