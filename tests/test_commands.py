@@ -416,3 +416,33 @@ def test_map_never_overwrites_an_input(capsys, tmp_path):
                          "--out", str(tmp_path / "x.png"), "--csv", str(road))
     assert code == 2 and "an output never overwrites an input" in err
     assert road.read_text() == ROAD_TOML
+
+
+def test_verify_road_profile_and_footprint(capsys, tmp_path):
+    """verify --road / --profile / --footprint: the traverse against the time integration."""
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    prof = tmp_path / "p.csv"
+    x = np.linspace(0.0, 1.2, 61)
+    z = -0.01 * np.sin(np.pi * x / 1.2) ** 2 + 0.002 * np.sin(7 * x)
+    prof.write_text("x,z\n" + "".join(f"{float(a)!r},{float(b)!r}\n"
+                                       for a, b in zip(x, z, strict=True)))
+    for extra in (["--road", str(road), "--footprint", "0.25"], ["--profile", str(prof)],
+                  ["--depth", "0.01", "--width", "0.5", "--footprint", "0.2"]):
+        code, out, err = run(capsys, "verify", "--speed", "12", "--t-after", "2", *extra)
+        assert code == 0, (extra, out, err)
+        rel = float(out.split("relative disagreement ")[1].split()[0])
+        assert rel < 1e-8 and out.rstrip().endswith("OK")
+    code, out, err = run(capsys, "verify", "--road", str(road), "--speed", "12", "--t-after",
+                         "2", "--tolerance", "1e-15")
+    assert code == 1 and out.rstrip().endswith("FAILED")
+
+
+def test_verify_refuses_pothole_options_with_a_road(capsys, tmp_path):
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    code, out, err = run(capsys, "verify", "--road", str(road), "--speed", "12", "--depth",
+                         "0.01")
+    assert code == 2 and "--depth describes a library pothole" in err and out == ""
+    code, out, err = run(capsys, "verify", "--speed", "12", "--depth", "0.01")
+    assert code == 2 and "needs --depth and --width" in err
