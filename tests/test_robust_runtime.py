@@ -337,7 +337,9 @@ def test_map_huge_grid_refused_with_what_fits(capsys):
 
 def test_map_csv_long_form_matches_api(capsys, tmp_path):
     csv = tmp_path / "m.csv"
-    code, o, err = run(capsys, *MAP, "--out", tmp_path / "m.png", "--csv", csv)
+    # (the per-mode long form is --quantity harmonics; the default is now event-peak)
+    code, o, err = run(capsys, *MAP, "--quantity", "harmonics", "--out", tmp_path / "m.png",
+                       "--csv", csv)
     assert code == 0, err
     rows = [ln.split(",") for ln in csv.read_text().splitlines() if not ln.startswith("#")]
     assert rows[0] == ["speed_m_s", "width_m", "contact", "mode", "amplitude_n",

@@ -72,6 +72,7 @@ from dafgen.vehicle.event_phi import (  # noqa: F401  (re-exported: other wings 
     _re_matmul,
     _second_derivative,
     _snap,
+    check_phi_finite,
 )
 from dafgen.vehicle.event_search import (  # noqa: F401  (re-exported)
     _MIN_ON,
@@ -149,6 +150,7 @@ class WholeEvent(ExtremesSearch):
             gamma = terms.lam[None, :] * (b / self.v)[:, None]  # (N, p)
             E = float(mod.END_LEVEL)
             phi1 = np.asarray(mod.phi(gamma), dtype=complex).reshape(N, -1)
+            check_phi_finite(mod, phi1, gamma, what="phi")
             amp_after = [a[:, None] * terms.D[:, i] * (phi1 + E) for i in range(terms.l.size)]
             bp = np.asarray(mod.BREAKPOINTS, dtype=float)
             with np.errstate(all="ignore"):
@@ -286,6 +288,8 @@ class WholeEvent(ExtremesSearch):
             Phi_all = np.concatenate(parts)
         else:
             Phi_all = _phi_shared(mod, f["gamma"], c[ks], s_all, len(on_parts) > 1)
+        if phi is None or "rows" not in phi:  # (kept values were checked when computed)
+            self._check_phi(f, Phi_all, c[ks], s_all)
         if phi is not None and phi.get("keep") and "Phi" not in phi:
             pmap = np.full((t.shape[0], T.l.size), -1)
             pos = 0
@@ -330,6 +334,18 @@ class WholeEvent(ExtremesSearch):
                     if damped:
                         q += (ak * vb * vb * rpp)[:, None] * T.d2[:, i]
                     Qdd[k] += q
+
+    def _check_phi(self, f, Phi, case, s):
+        """The non-finite guard (:func:`dafgen.vehicle.event_phi.check_phi_finite`) on the Φ
+        values (n, p) of feature ``f`` at cases ``case`` (n,) and fractions ``s`` (n,)."""
+        v = np.asarray(Phi)
+        if v.size and np.isfinite(np.sum(v.view(float) if v.dtype == complex else v)):
+            return
+        bad = ~np.all(np.isfinite(v), axis=1)
+        k = int(case[np.argmax(bad)]) if bad.any() else 0
+        check_phi_finite(f["mod"], Phi, f["gamma"][case], s,
+                         context=f"case {k}: width b = {f['b'][k]:g} m, speed "
+                                 f"v = {self.v[k]:g} m/s")
 
     def _evaluate(self, c, t, t_ref, deriv=False, phis=None, curv=None):
         """F [N] at samples: case index c (S,), time t (S,), state time t_ref; with

@@ -218,3 +218,59 @@ def _second_derivative(mod, s, lo, hi):
     sb = np.where(sb - sa < d, np.minimum(sa + 2 * d, hi - _EDGE), sb)
     sa = np.where(sb - sa < d, np.maximum(sb - 2 * d, lo + _EDGE), sa)
     return (np.asarray(mod.slope(sb), float) - np.asarray(mod.slope(sa), float)) / (sb - sa)
+
+
+def shape_name(mod):
+    """The name a message gives a shape module: its NAME, else its __name__, else repr."""
+    name = getattr(mod, "NAME", None) or getattr(mod, "__name__", None)
+    return str(name) if name else repr(mod)
+
+
+def check_phi_finite(mod, values, gamma, s=None, what="phi_partial", context=""):
+    """Refuse a non-finite Φ from a shape module: the runtime guard of issue 20.
+
+    A NaN or inf value of Φ(γ, s) (or of Φ(γ), ``s`` None) inside an engine is a defect of
+    the shape module at that (γ, s), never a value to skip: it would silently remove the
+    samples where it occurs from every extreme. Raises a one-line ValueError naming the
+    shape, the first bad γ and s, e.g. ``circular_arc: phi_partial(γ=-1.2e+04+1.8e+03j,
+    s=0.82) is NaN; ...``.
+
+    Parameters
+    ----------
+    mod : module or object
+        The shape module the values came from (named in the message).
+    values : (n, p) array_like
+        Φ per sample (rows) and mode (columns), complex.
+    gamma : (n, p) array_like
+        γ = λ b/v of every value (the same shape, or broadcastable to it).
+    s : (n,) array_like, optional
+        The fraction of the feature of every row; None for Φ(γ) = Φ(γ, 1) (``phi``).
+    what : str
+        The call that produced the values (``"phi_partial"`` or ``"phi"``).
+    context : str
+        Text appended to the message (e.g. the case's width and speed).
+
+    Returns
+    -------
+    None
+        Returns silently when every value is finite.
+    """
+    v = np.asarray(values)
+    # (a cheap test first: the sum of a finite array is finite unless it overflows)
+    if v.size == 0 or np.isfinite(np.sum(v.view(float) if v.dtype == complex else v)):
+        return
+    bad = ~np.isfinite(v)
+    if not bad.any():
+        return
+    idx = tuple(np.argwhere(bad)[0])
+    g = np.broadcast_to(np.asarray(gamma), v.shape)[idx]
+    val = v[idx]
+    kind = "NaN" if np.isnan(val) else "inf"
+    where = f"γ={complex(g):.6g}" if s is None else \
+        f"γ={complex(g):.6g}, s={float(np.ravel(s)[idx[0]]):.6g}"
+    n_bad = int(np.count_nonzero(bad))
+    raise ValueError(
+        f"{shape_name(mod)}: {what}({where}) is {kind} ({n_bad} non-finite value"
+        f"{'s' if n_bad > 1 else ''} of {v.size}); the shape module's partial DAF failed "
+        "there, and a non-finite Φ is never skipped (it would leave the peak silently low)"
+        f"{'; ' + context if context else ''}")

@@ -133,6 +133,15 @@ class PotholeResponse:
         _check_time_scales(self.width, self.speed, self.axle_positions)
         gamma = lam * (self.width / self.speed)[..., None]
         Phi = np.asarray(self.shape.phi(gamma), dtype=complex)
+        if not np.all(np.isfinite(Phi)):  # the guard of issue 20: named, never skipped
+            from dafgen.vehicle.event_phi import check_phi_finite
+
+            bad = np.argwhere(~np.isfinite(Phi))[0][:-1]
+            k = tuple(bad)
+            b_k = np.broadcast_to(self.width, Phi.shape[:-1])[k].item()
+            v_k = np.broadcast_to(self.speed, Phi.shape[:-1])[k].item()
+            check_phi_finite(self.shape, Phi, gamma, what="phi",
+                             context=f"width b = {b_k:g} m, speed v = {v_k:g} m/s")
         end_level = float(getattr(self.shape, "END_LEVEL", 0.0))
         if end_level != 0.0:
             Phi = Phi + end_level  # after a step: D·(Φ + E), docs/whole_event.md
