@@ -402,7 +402,7 @@ def _solve_checked(model, on, pieces, t0, tb, y, max_step, per_step, **options):
 
 
 def simulate_unilateral(vehicle, road, speed, t_end=None, *, contact="unilateral",
-                        rtol=1e-11, atol=None, method="DOP853", t_after=3.0, y0=None,
+                        rtol=1e-12, atol=None, method="DOP853", t_after=3.0, y0=None,
                         per_step=8, max_step=None):
     """Integrate the unilateral-tire vehicle over a road (module docstring).
 
@@ -603,6 +603,32 @@ FIELD_CASES = {
     "car_40x300": ("car", "trapezoid", 0.040, 0.300, 13.9),
 }
 
-CASES = {}
-"""Hop cases found by search, (fleet vehicle, shape, depth m, width m, speed m/s) with what
-they show; filled in below (see test_hop_reference.py for the assertions)."""
+# the artic's axle positions l = [0, 3, 10.6, 11.7, 12.8] m: potholes at 12.8 − l_i put every
+# axle into a pothole at the same moment (t = 12.8 m / v)
+_ARTIC_SYNC = [(12.8, "trapezoid", 0.1, 0.3), (9.8, "trapezoid", 0.1, 0.3),
+               (2.2, "trapezoid", 0.1, 0.3), (1.1, "trapezoid", 0.1, 0.3),
+               (0.0, "trapezoid", 0.1, 0.3)]
+
+CASES = {
+    # found by a search over the fleet × {trapezoid, cosine} × depth {50, 100, 150} mm ×
+    # width {0.3, 1, 2} m × speed {8, 15, 25} m/s (reference, rtol 1e-11); "road" is
+    # (shape, depth m, width m) for one pothole at x = 0, or a list of Road features
+    "artic_several": dict(
+        vehicle="artic_5axle", road=("trapezoid", 0.15, 2.0), speed=25.0,
+        shows="3 of 5 contacts airborne at once (t ≈ 0.60 s), every axle hops twice"),
+    "car_double_hop": dict(
+        vehicle="car", road=("trapezoid", 0.10, 1.0), speed=8.0,
+        shows="each axle hops twice in one pothole: lands on the bottom, thrown off again"),
+    "car_far_edge": dict(
+        vehicle="car", road=("trapezoid", 0.10, 1.0), speed=15.0,
+        shows="the front lands on the far ramp (ξ = 0.789) and takes 5.5 × its static load"),
+    "car_all_airborne": dict(
+        vehicle="car", road=("trapezoid", 0.15, 2.0), speed=25.0,
+        shows="both axles airborne at once, 0.1076–0.1479 s (the body falls freely)"),
+    "artic_all_airborne": dict(
+        vehicle="artic_5axle", road=_ARTIC_SYNC, speed=15.0,
+        shows="all 5 axles airborne at once, 0.8533–0.8683 s: 3 rigid-body modes (tractor "
+              "bounce and pitch, trailer pitch) in free fall; every tire hops 5 times"),
+}
+"""Hop cases (vehicle = examples/fleet/<name>.toml) for the engine's tests to reuse; what
+each shows is asserted in test_hop_reference.py."""
