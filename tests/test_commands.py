@@ -446,3 +446,37 @@ def test_verify_refuses_pothole_options_with_a_road(capsys, tmp_path):
     assert code == 2 and "--depth describes a library pothole" in err and out == ""
     code, out, err = run(capsys, "verify", "--speed", "12", "--depth", "0.01")
     assert code == 2 and "needs --depth and --width" in err
+
+
+@pytest.mark.parametrize("case", [
+    ["--vehicle", "quarter-car", "--depth", "0.01", "--width", "0.5"],
+    ["--vehicle", "half-car", "--road", "ROAD", "--footprint", "0.25"],
+])
+def test_history_contains_the_event_peak(capsys, tmp_path, case):
+    """--history's largest |F| per contact is the event peak (1e-12), which the even grid
+    alone misses."""
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    case = [str(road) if a == "ROAD" else a for a in case]
+    h = tmp_path / "h.csv"
+    code, out, err = run(capsys, "forces", *case, "--speed", "12", "--json", "--history",
+                         str(h), "--history-points", "50")
+    assert code == 0, err
+    d = json.loads(out)
+    lines = h.read_text().splitlines()
+    cols = next(ln for ln in lines if not ln.startswith("#")).split(",")
+    data = np.loadtxt(h, delimiter=",", comments="#", skiprows=5)
+    m = len(d["contacts"])
+    assert cols[1:1 + m] == [f"F{i + 1}_N" for i in range(m)]
+    assert cols[-2:] == ["switch", "extreme"]
+    t, F = data[:, 0], data[:, 1:1 + m]
+    assert np.all(np.diff(t) > 0) and t[0] == 0.0
+    for i, c in enumerate(d["contacts"]):
+        assert np.max(np.abs(F[:, i])) == pytest.approx(c["event_peak_n"], rel=1e-12)
+        k = np.argmax(np.abs(F[:, i]))
+        assert data[k, -1] == 1    # flagged as an extreme time
+        assert t[k] == pytest.approx(c["event_peak_time_s"], rel=1e-12)
+    even = np.linspace(0.0, t[-1], 50)
+    assert np.all(np.isin(even[:-1], t))   # the even grid is in the file...
+    grid_max = np.max(np.abs(F[np.isin(t, even)]), axis=0)
+    assert np.all(grid_max < 0.999 * np.array([c["event_peak_n"] for c in d["contacts"]]))

@@ -52,11 +52,14 @@ def register(subparsers):
     add_road_options(f)
     f.add_argument("--history", metavar="FILE.csv", default=None,
                    help="also write the force history F(t) [N] per contact (and the wheel "
-                        "loads if the vehicle has a static load) to a CSV file; time origin "
-                        "in its header")
+                        "loads [N] if the vehicle has a static load) to a CSV file, t [s]; "
+                        "time origin in its header; columns switch/extreme flag the switch "
+                        "times and the exact extreme times")
     f.add_argument("--history-points", metavar="N", type=int, default=2001,
-                   help="samples in --history (default 2001, evenly spaced from t = 0 to the "
-                        "end of the passage plus the decay of the slowest mode, e^-4)")
+                   help="even samples in --history (default 2001, from t = 0 to the end of "
+                        "the passage plus the decay of the slowest mode, e^-4, at most 30 s "
+                        "[s]); every switch time and the exact times of the extremes are "
+                        "added, so the history contains the event peak")
     f.set_defaults(func=_forces)
 
 
@@ -123,19 +126,24 @@ def _lift_warning(data):
               "min wheel load is < 0, outside the linear point-contact model", file=sys.stderr)
 
 
-def _history_times(vehicle, res, n):
-    if n < 2:
+def _history(vehicle, res, n):
+    """The --history rows: ``res.history`` (n even times from 0 to T_p + min(30 s, 4/slowest
+    decay rate), plus every switch time and the exact times of the whole-event extremes)."""
+    if isinstance(n, bool) or n < 2:
         raise BadInput(f"--history-points must be an integer ≥ 2; got {n}")
     slowest = float(np.min(-vehicle.eigenvalues.real))
     if not slowest > 0:
         raise BadInput("--history: the vehicle has an undamped mode, so the force never "
-                        "decays; no end time for the history")
-    T = float(np.asarray(res.passage_time).reshape(-1)[0])
-    return np.linspace(0.0, T + min(30.0, 4.0 / slowest), n)
+                       "decays; no end time for the history")
+    return res.history(n=n)
 
 
 def _write_history(args, vehicle, res, source):
-    """``--history FILE.csv``: F(t) (and loads) over the whole event, written whole."""
+    """``--history FILE.csv``: F(t) (and loads) over the whole event, written whole.
+
+    Rows: the even times, every switch time (a contact enters, crosses a breakpoint of or
+    leaves a feature; column ``switch`` = 1) and the exact times of the whole-event extremes
+    (``extreme`` = 1), ascending; so the largest |F| in the file is the event peak."""
     if args.history is None:
         return
     import os
@@ -145,10 +153,14 @@ def _write_history(args, vehicle, res, source):
     folder = os.path.dirname(os.path.abspath(args.history))
     if not os.path.isdir(folder):
         raise BadInput(f"--history {args.history}: the folder {folder} does not exist")
-    t = _history_times(vehicle, res, args.history_points)
-    F = np.asarray(res.force(t)).reshape(t.size, -1)  # (n, m)
+    h = _history(vehicle, res, args.history_points)
+    t = h.t
+    F = np.asarray(h.force).reshape(t.size, -1)  # (T, m)
+    if not np.all(np.isfinite(F)):
+        raise ValueError("internal error: a non-finite force in the history; please report "
+                         "this case")
     m = F.shape[1]
-    static = vehicle.static_load
+    load = None if h.load is None else np.asarray(h.load).reshape(t.size, -1)
     origin = ("t = 0 when the first contact is at road position 0"
               + (" (with the footprint: the front edge of its contact patch)"
                  if getattr(args, "footprint", None) else "")
@@ -159,19 +171,24 @@ def _write_history(args, vehicle, res, source):
             "(last contact leaves the last feature)",
             "# F = Eq. (2) dynamic contact force [N], positive when the tire UNLOADS; "
             "load = static_load - F [N], positive pressing on the road",
-            "# SI units: t [s], forces [N]"]
+            f"# SI units: t [s], forces [N]; rows: {args.history_points} even times plus "
+            "every switch time (switch = 1: a contact enters, crosses a breakpoint of or "
+            "leaves a feature) and the exact times of the whole-event extremes (extreme = 1)"]
     cols = ["t_s"] + [f"F{i + 1}_N" for i in range(m)]
-    if static is not None:
+    if load is not None:
         cols += [f"load{i + 1}_N" for i in range(m)]
+    cols += ["switch", "extreme"]
     rows = [",".join(cols)]
+    sw, ex = np.asarray(h.switch, dtype=bool), np.asarray(h.extreme, dtype=bool)
     for k in range(t.size):
         vals = [f"{t[k]:.17g}"] + [f"{F[k, i]:.17g}" for i in range(m)]
-        if static is not None:
-            vals += [f"{static[i] - F[k, i]:.17g}" for i in range(m)]
+        if load is not None:
+            vals += [f"{load[k, i]:.17g}" for i in range(m)]
+        vals += ["1" if sw[k] else "0", "1" if ex[k] else "0"]
         rows.append(",".join(vals))
     atomic_write_text(args.history, "\n".join(head + rows) + "\n")
-    print(f"wrote {args.history}: {t.size} samples × {m} contact(s), t = 0 … {t[-1]:.6g} s",
-          file=sys.stderr)
+    print(f"wrote {args.history}: {t.size} times × {m} contact(s) ({int(sw.sum())} switch, "
+          f"{int(ex.sum())} extreme), t = 0 … {t[-1]:.6g} s", file=sys.stderr)
 
 
 def _forces_body(args, vehicle, label, shape):
