@@ -139,10 +139,42 @@ def figure_dir(default="../docs/figures"):
 
 
 def save_png(fig, name, folder=None):
-    """Save ``fig`` as ``folder/name.png`` (folder from :func:`figure_dir`), without the
-    matplotlib version in the metadata, and return the path."""
+    """Save ``fig`` as ``folder/name.png``, byte-reproducibly and whole or not at all.
+
+    The PNG carries no matplotlib version and no date (``metadata={"Software": None}``;
+    Agg writes no time stamp), so the same figure gives the same bytes on every run. It is
+    written to a temporary file in the folder and moved into place (``os.replace``): an
+    interrupted run leaves the old file, never half of one.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (saved at 110 dpi).
+    name : str
+        File name without ``.png``.
+    folder : str or os.PathLike, optional
+        Default :func:`figure_dir`; created if missing.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
+    import tempfile
+
     folder = figure_dir() if folder is None else Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.png"
-    fig.savefig(path, dpi=110, metadata={"Software": None})
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".png.tmp")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
     return path
