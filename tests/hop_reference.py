@@ -615,7 +615,8 @@ CASES = {
     # (shape, depth m, width m) for one pothole at x = 0, or a list of Road features
     "artic_several": dict(
         vehicle="artic_5axle", road=("trapezoid", 0.15, 2.0), speed=25.0,
-        shows="3 of 5 contacts airborne at once (t ≈ 0.60 s), every axle hops twice"),
+        shows="3 of 5 contacts airborne at once (axles 3–5, t ≈ 0.564–0.567 s), every axle "
+              "hops twice"),
     "car_double_hop": dict(
         vehicle="car", road=("trapezoid", 0.10, 1.0), speed=8.0,
         shows="each axle hops twice in one pothole: lands on the bottom, thrown off again"),

@@ -5,6 +5,7 @@ and the field-notes cases. Units SI; loads positive pressing on the road; t from
 
 from __future__ import annotations
 
+import functools
 import math
 
 import mpmath as mp
@@ -566,15 +567,21 @@ def test_field_unilateral_disagrees_with_table(field):
 
 
 # --------------------------------------------------------------------------- hop cases
-@pytest.fixture(scope="module")
+@functools.lru_cache(maxsize=None)
+def _hop_case(key):
+    """(vehicle, reference run, case) of hop_reference.CASES[key], computed once."""
+    case = CASES[key]
+    veh = fleet_vehicle(case["vehicle"])
+    road = Road(case["road"]) if isinstance(case["road"], list) else case["road"]
+    return veh, simulate_unilateral(veh, road, case["speed"], t_after=0.2), case
+
+
+@pytest.fixture()
 def hops():
-    out = {}
-    for key, case in CASES.items():
-        name, road, v = case["vehicle"], case["road"], case["speed"]
-        veh = fleet_vehicle(name)
-        rd = Road(road) if isinstance(road, list) else road
-        out[key] = (veh, simulate_unilateral(veh, rd, v, t_after=0.2), case)
-    return out
+    class Lazy:
+        def __getitem__(self, key):
+            return _hop_case(key)
+    return Lazy()
 
 
 def _max_airborne_at_once(res):
