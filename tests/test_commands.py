@@ -480,3 +480,21 @@ def test_history_contains_the_event_peak(capsys, tmp_path, case):
     assert np.all(np.isin(even[:-1], t))   # the even grid is in the file...
     grid_max = np.max(np.abs(F[np.isin(t, even)]), axis=0)
     assert np.all(grid_max < 0.999 * np.array([c["event_peak_n"] for c in d["contacts"]]))
+
+
+def test_end_level_is_never_negative_zero(capsys):
+    import math
+
+    code, out, err = run(capsys, *(["forces"] + list(QC_CASE)), "--json")
+    assert code == 0
+    e = json.loads(out)["end_level_m"]
+    assert e == 0.0 and math.copysign(1.0, e) == 1.0 and '"end_level_m": 0.0' in out
+
+
+def test_history_never_overwrites_an_input(capsys, tmp_path):
+    road = tmp_path / "road.toml"
+    road.write_text(ROAD_TOML)
+    code, out, err = run(capsys, "forces", "--road", str(road), "--speed", "12", "--history",
+                         str(road))
+    assert code == 2 and "never overwrites an input" in err and out == ""
+    assert road.read_text() == ROAD_TOML

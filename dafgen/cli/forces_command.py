@@ -74,6 +74,12 @@ def _forces(args):
             print(f"error: --history {args.history}: the folder {folder} does not exist",
                   file=sys.stderr)
             return 2
+        for given in (args.profile, args.road, args.vehicle):
+            if given and os.path.isfile(given) and os.path.exists(args.history) \
+                    and os.path.samefile(given, args.history):
+                print(f"error: --history {args.history}: that is an input file; an output "
+                      "never overwrites an input", file=sys.stderr)
+                return 2
     if args.profile is not None or args.road is not None:
         try:
             return _forces_road(args)
@@ -269,6 +275,7 @@ def _forces_data(args, vehicle, label, res, source=None):
         end_level = -float(args.depth) * float(getattr(res.shape, "END_LEVEL", 0.0))
     else:
         end_level = float(getattr(getattr(res, "road", None), "end_level", 0.0))
+    end_level += 0.0   # never -0.0 (a depression of a shape with END_LEVEL 0 gives -0.0)
     return {"vehicle": label, **where, "speed_m_s": args.speed,
             "end_level_m": end_level,
             "passage_time_s": float(np.ravel(res.passage_time)[0]),
