@@ -469,32 +469,60 @@ def test_convergence_rtol_100x():
     assert dl <= 1e-9 and ds <= 1e-10, (dl, ds)
 
 
+def _order_rows(rows):
+    """Observed order log(e_k/e_{k−1}) / log(h_k/h_{k−1}) per row of (h, error, …)."""
+    out = []
+    for i, row in enumerate(rows):
+        if i and row[1] > 0 and rows[i - 1][1] > 0:
+            out.append(math.log(row[1] / rows[i - 1][1]) / math.log(row[0] / rows[i - 1][0]))
+        else:
+            out.append(float("nan"))
+    return out
+
+
 @pytest.mark.slow
 def test_convergence_table(capsys):
-    """Error against rtol = 1e-13 for rtol = 1e-5 … 1e-12 (DOP853), and Radau as a second,
-    independent method: the table is printed (run with -s); errors fall with rtol at an
-    observed order near 1 (adaptive step control: error ∝ tolerance)."""
+    """Two convergence studies against rtol = 1e-13 on the car over 40 mm × 300 mm (a hop
+    per axle), printed (run with -s):
+
+    A. tolerance: rtol = 1e-5 … 1e-12 with max_step = 0.05 s (the step controller decides):
+       errors ∝ rtol (order ≈ 1 in rtol, as for any proportional step control);
+    B. step: max_step = P/2 … P/32 (P = 2π/max|λ|) at rtol = 1e-3, i.e. the steps are the cap:
+       DOP853's order 8 shows (observed 7–8);
+    and Radau at rtol 1e-10 as a second, independent method."""
     name, shape, d, w, v = FIELD_CASES["car_40x300"]
     veh = fleet_vehicle(name)
     road = (shape, d, w)
     ref = simulate_unilateral(veh, road, v, t_after=1.0, rtol=1e-13)
-    rows = []
+    period = 2 * np.pi / np.max(np.abs(veh.eigenvalues))
+    rows_a = []
     for rtol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
-        r = simulate_unilateral(veh, road, v, t_after=1.0, rtol=rtol)
-        rows.append((rtol, *_compare(r, ref), r.seconds))
+        r = simulate_unilateral(veh, road, v, t_after=1.0, rtol=rtol, max_step=0.05)
+        rows_a.append((rtol, *_compare(r, ref), r.seconds))
+    rows_b = []
+    for f in (2, 4, 8, 16, 32):
+        r = simulate_unilateral(veh, road, v, t_after=1.0, rtol=1e-3, max_step=period / f)
+        rows_b.append((period / f, *_compare(r, ref), r.seconds))
     radau = simulate_unilateral(veh, road, v, t_after=1.0, rtol=1e-10, method="Radau")
+    dl_r, ds_r = _compare(radau, ref)
+    order_b = _order_rows(rows_b)
     with capsys.disabled():
         print("\nconvergence, car 40 mm x 300 mm trapezoid at 13.9 m/s, against rtol=1e-13")
+        print("A. tolerance (max_step 0.05 s)")
         print(f"{'rtol':>8} {'max|dload|/N':>13} {'max|dt_switch| s':>17} {'order':>6} "
               f"{'run s':>6}")
-        for i, (rt, dl, ds, sec) in enumerate(rows):
-            order = (math.log(dl / rows[i - 1][1]) / math.log(rt / rows[i - 1][0])
-                     if i and dl > 0 and rows[i - 1][1] > 0 else float("nan"))
-            print(f"{rt:8.0e} {dl:13.3e} {ds:17.3e} {order:6.2f} {sec:6.2f}")
-        dl, ds = _compare(radau, ref)
-        print(f"Radau rtol 1e-10: {dl:.3e} of N, switch times {ds:.3e} s, {radau.seconds:.1f} s")
-    assert rows[-1][1] <= 1e-9 and rows[-1][2] <= 1e-10
-    assert dl <= 1e-7 and ds <= 1e-8
+        for (rt, dl, ds, sec), o in zip(rows_a, _order_rows(rows_a), strict=True):
+            print(f"{rt:8.0e} {dl:13.3e} {ds:17.3e} {o:6.2f} {sec:6.2f}")
+        print(f"B. step (rtol 1e-3, steps = max_step; P = {period * 1e3:.2f} ms)")
+        print(f"{'h':>8} {'max|dload|/N':>13} {'max|dt_switch| s':>17} {'order':>6} "
+              f"{'run s':>6}")
+        for (h, dl, ds, sec), o in zip(rows_b, order_b, strict=True):
+            print(f"{h:8.2e} {dl:13.3e} {ds:17.3e} {o:6.2f} {sec:6.2f}")
+        print(f"Radau rtol 1e-10: {dl_r:.3e} of N, switch times {ds_r:.3e} s, "
+              f"{radau.seconds:.1f} s")
+    assert rows_a[-1][1] <= 1e-9 and rows_a[-1][2] <= 1e-10
+    assert all(5.0 < o < 10.0 for o in order_b[1:4])
+    assert dl_r <= 1e-8 and ds_r <= 1e-10
 
 
 # --------------------------------------------------------------------------- field notes
