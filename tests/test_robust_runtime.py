@@ -440,7 +440,7 @@ def test_vehicles_family_parameters_are_toml(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (("vehicles", "truck"), "unknown vehicle 'truck'"),
+    (("vehicles", "lorry"), "unknown vehicle 'lorry'"),
     (("vehicles", "half-car", "--toml", "/nonexistent/x.toml"), "does not exist"),
     (("vehicles", "--toml", "x.toml"), "needs a vehicle NAME"),
 ])

@@ -82,7 +82,7 @@ def test_golden_car_family(tmp_path):
     ('family = "half-car"\nk_t = 1.0e6\n', "k_t", "array of 2 numbers"),
     ('family = "sdof"\nf0 = 2.0\nk = 1e5\n', "zeta", "missing key"),
     ('family = "sdof"\nf0 = 2.0\nzeta = -0.1\nk = 1e5\n', "key 'zeta'", "must be finite and ≥ 0"),
-    ('family = "truck"\n', "family", "must be one of"),
+    ('family = "lorry"\n', "family", "must be one of"),
     ('family = 3\n', "family", "must be one of"),
     ('family = "sdof"\nf0 = 2.0\nzeta = 0.2\nk = 1e5\nname = 5\n', "name", "must be a string"),
     ('family = "sdof"\nf0 = 2.0\nzeta = 0.2\nk = 1e5\nrepeat_rtol = 0\n', "repeat_rtol",

@@ -1,6 +1,7 @@
 """``dafgen vehicles [NAME] [--toml OUT]``: show a vehicle and write it as a TOML file.
 
-Without NAME: the built-in vehicles, one line each. With NAME (a built-in name or a TOML
+Without NAME: the built-in vehicles, grouped as realistic road vehicles (car, bus, truck), the
+paper's models and reference models, each with its source. With NAME (a built-in name or a TOML
 vehicle file): its parameters (a built-in's are its model function's defaults), the matrices
 of Eq. (1) (M [kg], K̄ [N/m], C̄ [N·s/m] of the free-free vehicle, S_v, K_int [N/m], C_int
 [N·s/m]), axle positions [m], the modes (damped frequency ω/2π [Hz], modal damping ratio
@@ -16,6 +17,7 @@ from __future__ import annotations
 import inspect
 import os
 import sys
+import textwrap
 
 import numpy as np
 
@@ -73,10 +75,24 @@ def _vehicles(args):
             print("error: --toml needs a vehicle NAME (dafgen vehicles NAME --toml OUT)",
                   file=sys.stderr)
             return 2
-        for n in BUILTINS:
-            v, _ = load_vehicle(n)
-            f = ", ".join(f"{x:.3g}" for x in v.frequency_hz)
-            print(f"{n:12s} {v.n_dof} DOF, {v.n_contacts} contact(s), modes {f} Hz")
+        from dafgen.vehicle.files import ALIASES, builtin_kind
+        from dafgen.vehicle.models import SOURCES
+
+        for kind, title in (("road vehicle", "realistic road vehicles"),
+                            ("paper", "the paper's models (Pesterev, Bergman, Tan et al.)"),
+                            ("reference", "reference models")):
+            print(f"{title}:")
+            for n in BUILTINS:
+                if builtin_kind(n) != kind:
+                    continue
+                if n in ALIASES:
+                    print(f"  {n:17s} alias of {ALIASES[n]}")
+                    continue
+                v, _ = load_vehicle(n)
+                f = ", ".join(f"{x:.3g}" for x in v.frequency_hz)
+                print(f"  {n:17s} {v.n_dof} DOF, {v.n_contacts} contact(s), modes {f} Hz")
+                print(textwrap.fill(f"source: {SOURCES[n]}", 100, initial_indent=" " * 20,
+                                    subsequent_indent=" " * 28))
         print("show one: dafgen vehicles NAME; write it as TOML: dafgen vehicles NAME --toml "
               "OUT.toml")
         return 0
@@ -105,9 +121,15 @@ def _describe(vehicle, label, name):
     from dafgen.vehicle.files import SDOF_DEFAULTS, _families
 
     np.set_printoptions(linewidth=100)
+    from dafgen.vehicle.files import ALIASES, builtin_kind
+    from dafgen.vehicle.models import SOURCES
+
     out = [f"vehicle  {label}", "units    SI: kg, N/m, N·s/m, m, Hz; loads N (positive "
                                 "pressing on the road)"]
     fam = _families().get(name)
+    if fam is not None:
+        key = ALIASES.get(name, name)
+        out.insert(1, f"kind     {builtin_kind(name)}; source: {SOURCES[key]}")
     if fam is not None:
         params = {k: p.default for k, p in inspect.signature(fam).parameters.items()
                   if p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD}

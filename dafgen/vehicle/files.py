@@ -1,12 +1,17 @@
 """Vehicles for the command line: built-in names and validated TOML vehicle files.
 
-A vehicle is named either by a built-in (``quarter-car``, ``half-car``, ``sdof``,
-``golden-car``) or by the path of a TOML file in one of two forms (SI units throughout):
+A vehicle is named either by a built-in or by the path of a TOML file in one of two forms
+(SI units throughout). The built-ins: the realistic road vehicles ``car`` (a passenger car),
+``bus`` (a 12 m city bus) and ``truck`` (a 2-axle rigid truck), and the paper's and reference
+models ``paper-quarter-car`` (the paper's 36 t quarter-car; ``quarter-car`` is accepted as
+an alias), ``half-car``, ``sdof`` and ``golden-car`` (:data:`dafgen.vehicle.models.SOURCES`
+gives the source of each).
 
 1. **A built-in family with named parameters**, the keyword arguments of the model function in
    :mod:`dafgen.vehicle.models` (parameters left out take that function's defaults)::
 
-       family = "quarter-car"      # or "half-car", "sdof", "golden-car"
+       family = "car"              # or "bus", "truck", "paper-quarter-car" ("quarter-car"),
+                                   # "half-car", "sdof", "golden-car"
        k1 = 2.0e6                  # N/m
 
 2. **Explicit matrices** (the arguments of :class:`dafgen.Vehicle`)::
@@ -38,7 +43,8 @@ import math
 import tomllib
 from pathlib import Path
 
-__all__ = ["BUILTINS", "VehicleFileError", "load_vehicle", "load_vehicle_file"]
+__all__ = ["ALIASES", "BUILTINS", "ROAD_VEHICLES", "VehicleFileError", "builtin_kind",
+           "load_vehicle", "load_vehicle_file"]
 
 
 class VehicleFileError(ValueError):
@@ -48,16 +54,47 @@ class VehicleFileError(ValueError):
 def _families():
     from dafgen.vehicle import models
 
-    return {"quarter-car": models.quarter_car, "half-car": models.half_car,
-            "sdof": models.sdof, "golden-car": models.golden_car}
+    return {"car": models.car, "bus": models.bus, "truck": models.truck,
+            "paper-quarter-car": models.quarter_car, "quarter-car": models.quarter_car,
+            "half-car": models.half_car, "sdof": models.sdof, "golden-car": models.golden_car}
 
 
 SDOF_DEFAULTS = {"f0": 2.0, "zeta": 0.1, "k": 1.0e6}
 """Parameters of the built-in name ``sdof`` (f0 [Hz], ζ [-], k [N/m]); in a file they are
 required, as :func:`dafgen.vehicle.models.sdof` has no defaults."""
 
-BUILTINS = ("quarter-car", "half-car", "sdof", "golden-car")
-"""Built-in vehicle names; each is the model function's defaults (``sdof``: SDOF_DEFAULTS)."""
+BUILTINS = ("car", "bus", "truck", "paper-quarter-car", "quarter-car", "half-car", "sdof",
+            "golden-car")
+"""Built-in vehicle names (aliases included); each is the model function's defaults
+(``sdof``: SDOF_DEFAULTS)."""
+
+ALIASES = {"quarter-car": "paper-quarter-car"}
+"""Other names of a built-in (kept so that older files and commands keep working)."""
+
+ROAD_VEHICLES = ("car", "bus", "truck")
+"""The built-ins that are realistic road vehicles (the others are the paper's models and
+references)."""
+
+
+def builtin_kind(name):
+    """How ``dafgen vehicles`` labels a built-in: "road vehicle", "paper" or "reference".
+
+    Parameters
+    ----------
+    name : str
+        A name in :data:`BUILTINS`.
+
+    Returns
+    -------
+    str
+        "road vehicle" (car, bus, truck), "paper" (paper-quarter-car, sdof) or "reference"
+        (half-car, golden-car).
+    """
+    name = ALIASES.get(name, name)
+    if name in ROAD_VEHICLES:
+        return "road vehicle"
+    return "paper" if name in ("paper-quarter-car", "sdof") else "reference"
+
 
 _MATRIX_KEYS = {"M": "matrix", "K": "matrix", "C": "matrix", "contact": "matrix",
                 "K_int": "matrix", "C_int": "matrix", "axle_positions": "vector"}  # all required
@@ -76,6 +113,8 @@ def load_vehicle(spec):
     if spec in families:
         kwargs = SDOF_DEFAULTS if spec == "sdof" else {}
         label = f"{spec} (built-in)"
+        if spec in ALIASES:
+            label = f"{spec} (built-in, alias of {ALIASES[spec]})"
         if spec == "golden-car":
             label = ("golden-car (built-in, sprung mass m_s = 1 kg: every force in N is per kg "
                      "of sprung mass; set m_s [kg] in a TOML file with family = "

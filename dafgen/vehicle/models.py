@@ -1,8 +1,19 @@
 """Built-in vehicle models (SI units: kg, kg·m², N/m, N·s/m, m, Hz).
 
+Realistic road vehicles (4-DOF half-cars, :func:`half_car`, with the source of every value
+in their docstrings; the values that are design values of this project say so):
+
+- :func:`car`: a passenger car, 1560 kg (body bounce 1.08 Hz);
+- :func:`bus`: a 12 m two-axle city bus, 18 t;
+- :func:`truck`: a 2-axle rigid truck, 12 t (VBI-2D's 'Vehicle_2').
+
+The paper's models and references:
+
 - :func:`sdof`: the damped single-DOF oscillator of Section 7.1;
-- :func:`quarter_car`: the paper's 2-DOF model, Fig. 2(a) and Section 7.2;
-- :func:`half_car`: a 4-DOF bounce/pitch/two-axle model, Fig. 2(b);
+- :func:`quarter_car`: the paper's 2-DOF model, Fig. 2(a) and Section 7.2 (a 36 t body on one
+  axle, 392 kN static load: not a road vehicle of today's traffic);
+- :func:`half_car`: a 4-DOF bounce/pitch/two-axle model, Fig. 2(b) (defaults: VBI-2D's
+  example truck, 0.2 % body damping);
 - :func:`golden_car`: the IRI reference quarter-car ("Golden Car").
 
 Every model carries its static wheel load [N] (positive pressing on the road) from gravity,
@@ -18,7 +29,7 @@ import numpy as np
 
 from dafgen.vehicle.vehicle import Vehicle
 
-__all__ = ["sdof", "quarter_car", "half_car", "golden_car"]
+__all__ = ["sdof", "quarter_car", "half_car", "golden_car", "car", "bus", "truck", "SOURCES"]
 
 
 def _gravity(kwargs, vertical_dofs):
@@ -172,3 +183,136 @@ def golden_car(m_s=1.0, **kwargs):
     _gravity(kwargs, [0, 1])
     return Vehicle(M, _spring(63.3 * m_s), _spring(6.0 * m_s), [[0.0, 1.0]], [[653.0 * m_s]],
                    [[0.0]], [0.0], **kwargs)
+
+
+_PYMYCAR = "pymycar (github.com/CastillonMiguel/pymycar)"
+_VBI2D = "VBI-2D (github.com/DanielCanteroNTNU/VBI-2D, D. Cantero)"
+
+SOURCES = {
+    "car": f"chassis 1400 kg, 2000 kg·m², axles 1.48/1.12 m from the centre of mass and tire "
+           f"200 kN/m, 150 N·s/m per wheel: the defaults of {_PYMYCAR}; unsprung 40 kg, "
+           "suspension 20 kN/m and 1.5 kN·s/m per wheel: design values of this project",
+    "bus": "a 12 m two-axle city bus at the EU axle limit (Directive 96/53/EC: 11.5 t on the "
+           "driving axle), air suspension tuned to the EU road-friendly criterion (bounce ≤ "
+           "2 Hz, damping ≥ 20 %); every value a design value of this project, not a measured "
+           "bus",
+    "truck": f"'Vehicle_2' of {_VBI2D}, input template A01_VBI_input_and_run.m, unchanged "
+             "(VBI-2D cites no source for its values)",
+    "paper-quarter-car": "the paper's quarter-car (Fig. 2(a), Section 7.2): 36 t body on one "
+                         "axle, 392 kN static load",
+    "sdof": "the paper's single-DOF oscillator (Section 7.1): f0 = 2 Hz, ζ = 0.1, "
+            "k = 1e6 N/m",
+    "half-car": f"the 2-axle truck of {_VBI2D}, E01_Example.m 'Vehicle_2' (0.2 % body "
+                "damping: a reference model, not a realistic suspension)",
+    "golden-car": "the IRI reference quarter-car: Sayers, Gillespie & Queiroz, World Bank "
+                  "Technical Paper 46 (1986); ASTM E1926 (per kg of sprung mass)",
+}
+"""The source of each built-in vehicle's values, by its vehicle-file name (one line each;
+``dafgen vehicles`` prints them)."""
+
+
+def car(m_body=1400.0, I_pitch=2000.0, m_axle=(80.0, 80.0), k_s=(4.0e4, 4.0e4),
+        c_s=(3.0e3, 3.0e3), k_t=(4.0e5, 4.0e5), c_t=(300.0, 300.0), a_front=1.48,
+        a_rear=1.12, **kwargs):
+    """A passenger car as a 4-DOF half-car (:func:`half_car`: bounce, pitch, two axles of
+    two wheels each), 1560 kg in all.
+
+    Every axle value is the sum over its two wheels. Sources:
+
+    * chassis: pymycar (github.com/CastillonMiguel/pymycar), src/pymycar/Vehicle/chassis.py
+      defaults: mass 1400 kg (``m_body``), pitch inertia 2000 kg·m² (``I_pitch``), front
+      axle 1.48 m and rear axle 1.12 m from the centre of mass (``a_front``, ``a_rear``);
+    * tires: pymycar's src/pymycar/Vehicle/wheel.py defaults, radial stiffness 200 000 N/m
+      and radial damping 150 N·s/m per wheel (``k_t`` = 4e5 N/m, ``c_t`` = 300 N·s/m per
+      axle);
+    * design values of this project, not measurements (pymycar gives no suspension, and its
+      15 kg wheel is the wheel alone): unsprung mass 40 kg per wheel (``m_axle`` = 80 kg),
+      suspension 20 kN/m and 1.5 kN·s/m per wheel (``k_s`` = 4e4 N/m, ``c_s`` = 3e3 N·s/m
+      per axle).
+
+    pymycar's values are a simulation package's defaults, themselves typical of a mid-size
+    car rather than one measured model. Modes: damped 1.08 Hz (bounce, ζ = 0.24), 1.27 Hz
+    (pitch, 0.28), 11.1 and 11.2 Hz (axle hop, 0.29). Static loads (g = 9.80665 m/s²):
+    6.70 kN front, 8.60 kN rear axle. The same matrices as ``examples/fleet/car.toml``.
+
+    Parameters
+    ----------
+    m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear
+        As in :func:`half_car` (kg, kg·m², kg per axle, N/m and N·s/m per axle, m).
+    **kwargs
+        :class:`dafgen.Vehicle` options (``static_load``, ``repeat_rtol``, …).
+
+    Returns
+    -------
+    Vehicle
+        2 contacts (front, rear axle) at axle_positions [0, 2.6] m, 4 modes.
+    """
+    return half_car(m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear, **kwargs)
+
+
+def bus(m_body=16000.0, I_pitch=144000.0, m_axle=(700.0, 1300.0), k_s=(3.5e5, 6.2e5),
+        c_s=(2.5e4, 4.4e4), k_t=(1.8e6, 3.6e6), c_t=(0.0, 0.0), a_front=3.825, a_rear=2.175,
+        **kwargs):
+    """A 12 m two-axle city bus, 18 t, as a 4-DOF half-car (:func:`half_car`).
+
+    Every value is a DESIGN value of this project, not a measured bus, chosen within the
+    stated limits:
+
+    * total 18 t with 6.5 t on the front and 11.5 t on the driving rear axle, the limit of
+      EU Directive 96/53/EC for a driving axle (hence ``a_front`` = 3.825 m, ``a_rear`` =
+      2.175 m from the centre of mass: wheelbase 6.0 m);
+    * sprung mass 16 000 kg, pitch inertia 16 000 kg × (3 m)² (radius of gyration 3 m),
+      axles 700 kg (front) and 1300 kg (driven rear);
+    * air suspension tuned to the EU "road-friendly" suspension criterion of Directive
+      96/53/EC (body bounce ≤ 2 Hz, damping ≥ 20 %): ``k_s`` = 3.5e5 / 6.2e5 N/m, ``c_s`` = 2.5e4
+      / 4.4e4 N·s/m per axle;
+    * tires 0.9 MN/m each, single front and twin rear (``k_t`` = 1.8 / 3.6 MN/m per axle),
+      no tire damping.
+
+    Modes: damped 1.09 Hz (ζ = 0.21), 1.13 Hz (0.22), 8.2 Hz (0.34), 8.5 Hz (0.31). Static
+    loads (g = 9.80665 m/s²): 63.7 kN front, 112.8 kN rear. The same matrices as
+    ``examples/fleet/bus.toml``.
+
+    Parameters
+    ----------
+    m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear
+        As in :func:`half_car` (kg, kg·m², kg per axle, N/m and N·s/m per axle, m).
+    **kwargs
+        :class:`dafgen.Vehicle` options.
+
+    Returns
+    -------
+    Vehicle
+        2 contacts (front, rear axle) at axle_positions [0, 6.0] m, 4 modes.
+    """
+    return half_car(m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear, **kwargs)
+
+
+def truck(m_body=10000.0, I_pitch=20000.0, m_axle=(1000.0, 1000.0), k_s=(1.0e6, 1.0e6),
+          c_s=(1.0e4, 1.0e4), k_t=(1.0e6, 1.0e6), c_t=(1.0e4, 1.0e4), a_front=2.0,
+          a_rear=2.0, **kwargs):
+    """A 2-axle rigid truck, 12 t, as a 4-DOF half-car (:func:`half_car`).
+
+    Source: 'Vehicle_2' of the input template A01_VBI_input_and_run.m of VBI-2D
+    (github.com/DanielCanteroNTNU/VBI-2D, D. Cantero), unchanged: body 10 000 kg, pitch
+    inertia 20 000 kg·m², per axle suspension 1e6 N/m and 1e4 N·s/m, axle 1000 kg, tire
+    1e6 N/m and 1e4 N·s/m, axles ±2 m from the centre of gravity. VBI-2D cites no source for
+    its values (they are typical of the bridge–vehicle interaction literature, not of one
+    measured truck). Modes: damped 1.55 Hz (ζ = 0.05), 2.13 Hz (0.07), 7.1 and 7.3 Hz
+    (0.23). Static loads (g = 9.80665 m/s²): 58.8 kN per axle. The same matrices as
+    ``examples/fleet/truck_2axle.toml``. (The ``half-car`` defaults are VBI-2D's other
+    truck, E01_Example.m, with 0.2 % body damping.)
+
+    Parameters
+    ----------
+    m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear
+        As in :func:`half_car` (kg, kg·m², kg per axle, N/m and N·s/m per axle, m).
+    **kwargs
+        :class:`dafgen.Vehicle` options.
+
+    Returns
+    -------
+    Vehicle
+        2 contacts (front, rear axle) at axle_positions [0, 4.0] m, 4 modes.
+    """
+    return half_car(m_body, I_pitch, m_axle, k_s, c_s, k_t, c_t, a_front, a_rear, **kwargs)
