@@ -53,6 +53,14 @@ def sdof_curves(shape, gamma_abs, zeta, f0=1.0, k=1.0):
     k : float
         Spring stiffness [N/m]; forces are divided by k·a, so the curves do not depend on it.
 
+    Returns
+    -------
+    SdofCurves
+        ``gamma_abs``, ``amplitude``, ``peak`` (each the shape of ``gamma_abs``, [-]) and
+        ``peak_time`` [s after T_p, for f0 = 1 Hz].
+
+    Notes
+    -----
     The oscillator is :func:`~dafgen.vehicle.models.sdof`; the pothole has depth a = 1 cm at
     10 m/s and width b = x·v/f0 [m] (x = f0·b/v). Both choices cancel in the normalization.
     """
@@ -82,11 +90,21 @@ def undamped_amplitudes(vehicle, shape, depth, width, speed):
     amplitude |a| |(K_int S_v φ_j)_i| |Σ_i' w_i'j e^{iω_j(l_m − l_i')/v}| |Φ(iω_j b/v)| / ω_j².
     Modes with equal ω_j (within 1e-8 relative) are summed before the magnitude (Section 6).
 
-    Parameters: ``vehicle`` a :class:`dafgen.Vehicle` built from matrices (its damping is
-    ignored); ``shape`` a library name or DAF module; ``depth`` [m], ``width`` b [m] and
-    ``speed`` v [m/s] broadcast.
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+        Built from matrices (its damping is ignored).
+    shape : str or module
+        Library shape name or DAF module.
+    depth, width, speed : array_like
+        Depth a [m], width b [m] and speed v [m/s]; they broadcast.
 
-    Returns (frequency_hz (p,), amplitude broadcast(...) + (m, p)).
+    Returns
+    -------
+    frequency_hz : numpy.ndarray
+        (p,) undamped frequencies [Hz], equal ones merged.
+    amplitude : numpy.ndarray
+        broadcast(depth, width, speed).shape + (m, p) [N].
     """
     import scipy.linalg
 
@@ -127,14 +145,35 @@ def _equal_groups(omega, rtol=1e-8):
 
 
 def local_maxima(y):
-    """Indices i of interior local maxima, y[i−1] < y[i] ≥ y[i+1], of a sampled curve."""
+    """Interior local maxima of a sampled curve.
+
+    Parameters
+    ----------
+    y : array_like
+        (n,) samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        Indices i with y[i−1] < y[i] ≥ y[i+1].
+    """
     y = np.asarray(y, dtype=float)
     return np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
 
 
 def figure_dir(default="../docs/figures"):
-    """Folder the notebooks write PNGs to: ``$DAFGEN_FIGURE_DIR`` if set, else ``default``
-    (relative to the working directory, which is ``notebooks/`` when they run)."""
+    """The folder the notebooks write PNGs to.
+
+    Parameters
+    ----------
+    default : str
+        Used when ``$DAFGEN_FIGURE_DIR`` is not set (relative to the working directory,
+        which is ``notebooks/`` when they run).
+
+    Returns
+    -------
+    pathlib.Path
+    """
     return Path(os.environ.get("DAFGEN_FIGURE_DIR", default))
 
 

@@ -36,7 +36,13 @@ __all__ = ["register"]
 
 
 def register(subparsers):
-    """Add the ``forces`` subcommand to ``dafgen``'s subparsers."""
+    """Add the ``forces`` subcommand to ``dafgen``'s subparsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The object ``ArgumentParser.add_subparsers`` returned.
+    """
     f = subparsers.add_parser(
         "forces", help="tire forces over the whole event of one pothole (table or --json)",
         description="Per contact: event peak of |F| [N] and when/where, passage peak, "

@@ -31,6 +31,12 @@ INTERRUPTED_STATUS = 130
 
 
 def parser():
+    """The ``dafgen`` argument parser, with every subcommand.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     import argparse
 
     p = argparse.ArgumentParser(prog="dafgen", description="Pothole DAF toolkit")

@@ -24,6 +24,22 @@ __all__ = ["BadInput", "number_arg", "depth_arg", "positive_arg", "grid_arg",
 
 # ---------------------------------------------------------------------- argument types
 def number_arg(rule, test):
+    """An argparse ``type``: a finite float that passes ``test``.
+
+    Parameters
+    ----------
+    rule : str
+        The rule, for the message (``"a finite number > 0"``).
+    test : callable
+        ``test(value) -> bool``.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> float``; raises ``argparse.ArgumentTypeError`` (argparse prints
+        it as one line, exit status 2).
+    """
+
     def parse(text):
         try:
             value = float(text)
@@ -41,7 +57,18 @@ positive_arg = number_arg("a finite number > 0", lambda x: x > 0)
 
 
 def grid_arg(text):
-    """'a:b:n' → n evenly spaced values from a to b (0 < a < b, n ≥ 2 an integer)."""
+    """An argparse ``type``: ``'a:b:n'`` → n evenly spaced values from a to b.
+
+    Parameters
+    ----------
+    text : str
+        ``start:stop:count`` with finite 0 < start < stop and an integer count ≥ 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``numpy.linspace(start, stop, count)``.
+    """
     parts = text.split(":")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"must be start:stop:count, e.g. 0.1:2:50; got {text!r}")
@@ -61,9 +88,24 @@ def grid_arg(text):
 
 
 def add_vehicle_options(p, one_case=True, pothole_required=True):
+    """Add ``--vehicle``, ``--shape``, ``--package`` and (``one_case``) ``--depth``,
+    ``--width``, ``--speed`` to parser ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        A subcommand's parser.
+    one_case : bool
+        Add the one-case pothole options (``map`` has grids instead).
+    pothole_required : bool
+        ``--depth``/``--width`` required (False where a road may replace the pothole).
+    """
+    from dafgen.vehicle.files import BUILTINS
+
     p.add_argument("--vehicle", default="quarter-car",
-                   help="built-in (quarter-car, half-car, sdof, golden-car) or a TOML vehicle "
-                        "file (see examples/); default quarter-car")
+                   help=f"built-in ({', '.join(BUILTINS)}; `dafgen vehicles` lists them) or a "
+                        "TOML vehicle file (see examples/); default quarter-car (the paper's "
+                        "36 t quarter-car)")
     p.add_argument("--shape", default="cosine", help="library shape name (default cosine)")
     p.add_argument("--package", metavar="DIR", default=None,
                    help="take the shape from a package made by `dafgen generate --out DIR`")
@@ -82,7 +124,26 @@ class BadInput(ValueError):
 
 
 def setup(args):
-    """(vehicle, vehicle label, shape module); BadInput with a clear message otherwise."""
+    """The vehicle, its label and the shape module of a command's options.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``vehicle``, ``shape`` and ``package``.
+
+    Returns
+    -------
+    vehicle : dafgen.Vehicle
+    label : str
+        How the vehicle is named in the output.
+    shape : module
+        The generated DAF module.
+
+    Raises
+    ------
+    BadInput
+        With a one-line message naming the option and the rule.
+    """
     from dafgen.library import daf
     from dafgen.vehicle.files import load_vehicle
 
@@ -101,7 +162,19 @@ def setup(args):
 
 
 def local_hint(args):
-    """A hint when an unknown shape exists in ./generated or ./*/ (made by dafgen generate)."""
+    """A hint for an unknown ``--shape`` that exists in a package ``./*/`` of this folder
+    (made by ``dafgen generate``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``shape`` and ``package``.
+
+    Returns
+    -------
+    str
+        ``""`` or ``"; ..."`` to append to the error message.
+    """
     from pathlib import Path
 
     if args.package is not None:
@@ -116,7 +189,18 @@ def local_hint(args):
 
 
 def import_package(folder):
-    """Make the generated package ``folder`` importable; return its package name."""
+    """Make the generated package ``folder`` importable.
+
+    Parameters
+    ----------
+    folder : str
+        A folder made by ``dafgen generate --out DIR`` (it has ``__init__.py``).
+
+    Returns
+    -------
+    str
+        Its package name (for ``dafgen.daf(name, package)``).
+    """
     import importlib
     from pathlib import Path
 
@@ -131,7 +215,20 @@ def import_package(folder):
 
 
 def run_command(body, args):
-    """Set up and run one subcommand; bad input → message on stderr and exit status 2."""
+    """Set up and run one subcommand: ``body(args, vehicle, label, shape)``.
+
+    Parameters
+    ----------
+    body : callable
+        The command; returns its exit status.
+    args : argparse.Namespace
+
+    Returns
+    -------
+    int
+        ``body``'s status, or 2 after printing ``error: MESSAGE`` (one line) on stderr for
+        bad input (a ValueError, :class:`BadInput` included).
+    """
     try:
         return body(args, *setup(args))
     except (BadInput, ValueError) as exc:
@@ -139,9 +236,19 @@ def run_command(body, args):
         return 2
 
 
-
 def whole_event_error(shape):
-    """None if the shape module supports whole-event forces, else the reason (one line)."""
+    """Whether a shape module supports the whole-event forces.
+
+    Parameters
+    ----------
+    shape : module
+        A generated DAF module.
+
+    Returns
+    -------
+    str or None
+        None if it does, else the reason (one line).
+    """
     from dafgen.vehicle.event import check_event_shape
 
     try:
@@ -149,7 +256,6 @@ def whole_event_error(shape):
     except ValueError as exc:
         return str(exc)
     return None
-
 
 
 # ---------------------------------------------------------------------- roads
