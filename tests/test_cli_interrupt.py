@@ -106,14 +106,14 @@ def test_warnings_print_as_one_line(tmp_path):
         "import dafgen.cli.forces_command as f\n"
         "orig = f._forces_body\n"
         "def body(args, *a):\n"
-        "    warn_implausible('--speed', args.speed, 70, 'm/s',\n"
+        "    warn_implausible('--speed', 100.0, 70, 'm/s',\n"
         "                     'speed is in m/s: 100 km/h is 27.8 m/s')\n"
         "    return orig(args, *a)\n"
         "f._forces_body = body\n"
         "from dafgen.cli import main\n"
         "sys.exit(main(sys.argv[1:]))\n")
     r = subprocess.run([sys.executable, "-c", code, "forces", "--depth", "0.01", "--width",
-                        "0.5", "--speed", "100"], cwd=tmp_path, capture_output=True,
+                        "0.5", "--speed", "10"], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     lines = r.stderr.splitlines()
@@ -122,3 +122,15 @@ def test_warnings_print_as_one_line(tmp_path):
     assert lines[0] == units    # no source line after it, no file name
     assert lines[1:] == [ln for ln in lines[1:] if ln.startswith("dafgen: warning: lift-off")]
     assert "event peak" in r.stdout
+
+
+def test_library_warnings_print_as_one_line_each(tmp_path):
+    """Implausible units (a 20 m × 500 m pothole at 100 m/s): whatever the library warns
+    prints as ``dafgen: warning: ...`` lines, no source line, no category name."""
+    r = subprocess.run(DAFGEN + ["forces", "--depth", "20", "--width", "500", "--speed",
+                                 "100"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.splitlines()
+    assert lines and all(ln.startswith("dafgen: warning: ") for ln in lines), lines
+    assert "Warning:" not in r.stderr and "warnings.warn" not in r.stderr
