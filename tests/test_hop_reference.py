@@ -558,8 +558,7 @@ def test_field_unilateral_agrees_with_table(field):
     np.testing.assert_allclose(np.round(res.max_load / res.static, 1), [3.8, 3.6])
     assert _ms(res.airborne[0]) == [(0, 32)] and _ms(res.airborne[1]) == [(235, 265)]
     _, res, _ = field["truck_60x500"]
-    np.testing.assert_allclose(np.round(res.max_load / res.static, 2), [2.55, 2.62],
-                               atol=0.005 + 1e-9)  # 2.6246…: the table's 2.62 rounds down
+    assert np.round(res.max_load / res.static, 2).tolist() == [2.55, 2.62]  # 2.5494, 2.6248
     assert _ms(res.airborne[0]) == [(0, 9)] and _ms(res.airborne[1]) == [(288, 297)]
     _, res, _ = field["artic_93x85"]
     assert round(res.max_load[3] / res.static[3], 1) == 13.5
