@@ -182,3 +182,13 @@ def test_missing_extra_names_both_installs(tmp_path, monkeypatch):
     code, out, err = _run("screen", s, "--fleet", f, "--out", tmp_path / "r.parquet")
     assert code == 2
     assert "pip install 'dafgen[screen]'" in err and "pip install -e '.[screen]'" in err
+
+
+def test_a_plausible_survey_screens_without_any_warning():
+    """The screening's own runtime calls (at REF_DEPTH = 62.5 mm, scaled exactly) never trip
+    the runtime's implausible-depth warning (depths over 0.5 m), which a call at 1 m did."""
+    survey = pd.read_csv(SURVEY, comment="#").head(40)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = screen(survey, FLEET)
+    assert (out["error"] == "").all()

@@ -318,6 +318,12 @@ def _fmt_err(e):
     return f"{col}={val!r}: {why}"
 
 
+REF_DEPTH = 2.0 ** -4
+"""The depth [m] of the runtime calls (62.5 mm): the forces per metre of depth are their
+results divided by it. A power of two, so that the scaling is exact in floating point (the
+results equal a call at 1 m), and a plausible depth, so that the runtime's implausible-units
+warning (depths over 0.5 m) never fires for the screening's own calls."""
+
 _MIN_CASES = 9
 """A runtime call with fewer (width, speed) pairs is padded to this many with the distinct
 pairs of :data:`_PAD` (their results are dropped), so that the generated functions always
@@ -392,9 +398,9 @@ def _event_quantities(fv, shape, depth, width, speed, package):
         q = uniq[todo]
         if todo.size < _MIN_CASES:
             q = np.concatenate([q, _PAD[:_MIN_CASES - todo.size]])
-        r = fv.vehicle.pothole(daf(shape, package), 1.0, q[:, 0], q[:, 1])
-        hi[todo] = np.asarray(r.max_force).reshape(-1, m)[:todo.size]
-        lo[todo] = np.asarray(r.min_force).reshape(-1, m)[:todo.size]
+        r = fv.vehicle.pothole(daf(shape, package), REF_DEPTH, q[:, 0], q[:, 1])
+        hi[todo] = np.asarray(r.max_force).reshape(-1, m)[:todo.size] / REF_DEPTH
+        lo[todo] = np.asarray(r.min_force).reshape(-1, m)[:todo.size] / REF_DEPTH
         if cache is not None:
             if sum(len(c) for c in _UNIT_CACHE.values()) + todo.size > CACHE_PAIRS:
                 for c in _UNIT_CACHE.values():
