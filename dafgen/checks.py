@@ -6,7 +6,16 @@ import warnings
 import numpy as np
 
 __all__ = ["finite_array", "check_shape", "check_axle_positions", "positive", "UnitsWarning",
-           "warn_implausible"]
+           "warn_implausible", "warn_feature_units", "DEPTH_LIMIT", "WIDTH_LIMIT",
+           "SPEED_LIMIT"]
+
+DEPTH_LIMIT = 0.5
+"""Largest plausible |depth| [m] of a pothole or bump (a deeper one is a depth in mm or cm
+read as m)."""
+WIDTH_LIMIT = 20.0
+"""Largest plausible feature width [m]."""
+SPEED_LIMIT = 70.0
+"""Largest plausible vehicle speed [m/s] (252 km/h; a larger one is a km/h read as m/s)."""
 
 
 class UnitsWarning(UserWarning):
@@ -15,13 +24,14 @@ class UnitsWarning(UserWarning):
     given; the message names the fix. The CLI prints it as one line."""
 
 
-def warn_implausible(name, value, limit, unit, fix, where=""):
+def warn_implausible(name, value, limit, unit, fix, where="", stacklevel=3):
     """Warn once (:class:`UnitsWarning`) when any of ``value`` exceeds ``limit`` in size.
 
     ``name`` the parameter as the user wrote it (``"depth"``, ``"--speed"``, ``"column
     speed_limit"``); ``unit`` its SI unit (``"m"``); ``fix`` what to do if it was meant in
     other units (``"depth is in metres: 20 mm is 0.02"``); ``where`` an optional file/row
-    prefix. Returns True if it warned. NaN entries are left to the finite checks.
+    prefix; ``stacklevel`` as in :func:`warnings.warn` (3: the caller of the function that
+    calls this one). Returns True if it warned. NaN entries are left to the finite checks.
     """
     arr = np.abs(np.asarray(value, dtype=float))
     big = arr[np.isfinite(arr) & (arr > limit)]
@@ -29,8 +39,62 @@ def warn_implausible(name, value, limit, unit, fix, where=""):
         return False
     lead = f"{where}: " if where else ""
     warnings.warn(f"{lead}{name} = {float(big.max()):.6g} {unit} is over {limit:g} {unit}, "
-                  f"implausible in SI units; {fix}", UnitsWarning, stacklevel=3)
+                  f"implausible in SI units; {fix}", UnitsWarning, stacklevel=stacklevel)
     return True
+
+
+def _largest(value):
+    """max |value| over the finite entries, 0 if none or not numeric (left to the checks)."""
+    try:
+        arr = np.abs(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        return 0.0
+    arr = arr[np.isfinite(arr)]
+    return float(arr.max()) if arr.size else 0.0
+
+
+def warn_feature_units(depth=None, width=None, speed=None, where="", stacklevel=2):
+    """The implausible-units warnings of a road feature and its speeds (issue 19 item 1).
+
+    One :class:`UnitsWarning` line per parameter that exceeds its limit: |depth| over
+    :data:`DEPTH_LIMIT` (0.5 m), width over :data:`WIDTH_LIMIT` (20 m), speed over
+    :data:`SPEED_LIMIT` (70 m/s), each naming the fix (e.g. "speed is in m/s: 100 km/h is
+    27.8 m/s"). The computation goes on with the values as given. Used by
+    :meth:`dafgen.Vehicle.pothole` (every path) and meant for every entry point that takes
+    a depth, width or speed.
+
+    Parameters
+    ----------
+    depth, width, speed : array_like, optional
+        The values as the user gave them [m, m, m/s]; None skips that check.
+    where : str
+        Optional prefix of the message (a file and row, a CLI flag).
+    stacklevel : int
+        Which frame the warning names, counted from the caller of this function (1: that
+        caller; 2, the default: its caller, e.g. the user's call of the entry point).
+
+    Returns
+    -------
+    int
+        The number of warnings issued (0 to 3).
+    """
+    n = 0
+    if depth is not None and _largest(depth) > DEPTH_LIMIT:
+        d = _largest(depth)
+        n += warn_implausible("depth", depth, DEPTH_LIMIT, "m",
+                              f"depth is in metres: {d:g} mm is {d / 1000:g} m, {d:g} cm is "
+                              f"{d / 100:g} m", where, stacklevel + 2)
+    if width is not None and _largest(width) > WIDTH_LIMIT:
+        b = _largest(width)
+        n += warn_implausible("width", width, WIDTH_LIMIT, "m",
+                              f"width is in metres: {b:g} mm is {b / 1000:g} m, {b:g} cm is "
+                              f"{b / 100:g} m", where, stacklevel + 2)
+    if speed is not None and _largest(speed) > SPEED_LIMIT:
+        v = _largest(speed)
+        n += warn_implausible("speed", speed, SPEED_LIMIT, "m/s",
+                              f"speed is in m/s: {v:g} km/h is {v / 3.6:.3g} m/s", where,
+                              stacklevel + 2)
+    return n
 
 
 def finite_array(name, value, ndim=None, dtype=float):

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dafgen.checks import finite_array, positive
+from dafgen.checks import finite_array, positive, warn_feature_units
 from dafgen.vehicle.event_combine import (  # noqa: F401  (re-exported: other wings import them)
     MAX_EVENT_SAMPLES,
     MIN_CASES_PER_WORKER,
@@ -125,6 +125,8 @@ class PotholeResponse:
         self.depth = finite_array("depth", depth)
         self.width = positive("width", width)
         self.speed = positive("speed", speed)
+        warn_feature_units(self.depth, self.width, self.speed, stacklevel=3)  # (the user's
+        # call of Vehicle.pothole)
         self.eigenvalues = vehicle.eigenvalues
         self.axle_positions = vehicle.axle_positions
         lam = self.eigenvalues

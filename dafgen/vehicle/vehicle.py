@@ -517,7 +517,10 @@ class Vehicle:
         depth, width and speed broadcast together.
         """
         if footprint is not None:
+            from dafgen.checks import warn_feature_units
             from dafgen.road.road import Road, traverse
+
+            warn_feature_units(depth, width, speed)
 
             if np.ndim(depth) or np.ndim(width):
                 raise ValueError("pothole(..., footprint=L): give one depth and one width "
