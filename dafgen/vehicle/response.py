@@ -102,9 +102,37 @@ def _check_time_scales(width, speed, axle_positions):
 
 
 class PotholeResponse:
-    """Harmonics of the tire forces after one or many potholes (arrays broadcast).
+    """Tire forces of a vehicle over one or many potholes (arrays broadcast): the result of
+    :meth:`dafgen.Vehicle.pothole`.
 
-    With B = broadcast(depth, width, speed).shape, m contacts and p modes:
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (its modal data).
+    shape : str or module
+        A library shape name or a DAF module (``phi``; the whole-event quantities also need
+        ``phi_partial``, ``shape``, ``slope``, ``BREAKPOINTS``, ``END_LEVEL``).
+    depth, width, speed : array_like
+        Depth [m] (> 0 a depression: road r = −depth·r̃), width b [m] > 0 and speed v
+        [m/s] > 0; they broadcast together to the batch shape B. Implausible sizes (depth
+        over 0.5 m, width over 20 m, speed over 70 m/s) give a one-line
+        :class:`dafgen.checks.UnitsWarning`.
+    workers : int, optional
+        Processes for the whole-event search of many cases (see :meth:`Vehicle.pothole`).
+
+    Notes
+    -----
+    Sign: F is the paper's Eq. (2) dynamic contact force, **positive when the tire
+    unloads**; wheel load = static_load − F, positive pressing on the road.
+
+    Times: ``force(t)``, ``history()`` and every ``event_*_time``, ``passage_peak_time``,
+    ``max_load_time``, ``min_load_time`` are measured from t = 0, the moment the FIRST
+    contact enters the pothole; ``contact_force(t)``, ``peak_time`` and ``total_peak_time``
+    from T_p (``passage_time``), when the LAST contact leaves it.
+
+    Array layout. B = np.broadcast_shapes(depth.shape, width.shape, speed.shape) is the
+    batch shape, m the number of contacts (columns of contact points, in the order of
+    ``axle_positions``), p the number of modes (in the vehicle's mode order):
 
     - ``complex_amplitude`` (B + (m, p)) [N]: c_ij = a G_ij D_j(v) Φ(λ_j b/v), a = −depth;
     - ``amplitude`` (B + (m, p)) [N]: f_j^i = |c_ij| (Eq. 30);
@@ -114,8 +142,18 @@ class PotholeResponse:
     - ``total_peak`` (B + (m,)) [N]: max_{t ≥ T_p} |F_c^i(t)| of the summed force;
     - ``total_peak_time`` (B + (m,)) [s]: where it occurs, from T_p;
     - ``passage_time`` (B) [s]: T_p = (b + l_m)/v, when the last contact leaves the pothole;
-    - ``contact_force(t)`` (B + t.shape + (m,)) [N]: F_c(t) summed over modes, t ≥ 0 from T_p.
+    - ``contact_force(t)`` (B + t.shape + (m,)) [N]: F_c(t) summed over modes, t ≥ 0 from T_p;
+    - ``force(t)`` (B + t.shape + (m,)) [N]: F over the whole event, t ≥ 0 from t = 0 (the
+      same times for every case of the batch);
+    - ``event_peak``, ``passage_peak``, ``max_force``, ``min_force``, ``max_load``,
+      ``min_load``, ``load_ratio``, ``lift_off`` and their ``*_time`` (B + (m,));
+    - ``history(n, case=...)``: ONE case, ``t`` (T,) and ``force`` (T, m) (rows: times,
+      columns: contacts; :class:`dafgen.vehicle.history.ForceHistory`).
 
+    For example, widths ``b`` of shape (W, 1) and speeds ``v`` of shape (S,) with one depth
+    give B = (W, S): ``event_peak[i, j, o]`` is contact o at width b[i, 0] and speed v[j];
+    ``force(t)`` with t of shape (T,) is (W, S, T, m). A ``RoadResponse`` (``traverse`` over
+    many speeds) has B = speed.shape: speeds (S,) and t (T,) give force (S, T, m).
     ``eigenvalues`` (p,) [rad/s] are the vehicle's, in the same mode order.
     """
 
@@ -229,8 +267,18 @@ class PotholeResponse:
     def contact_force(self, t):
         """F_c(t) [N] summed over modes, at times ``t`` [s] ≥ 0 measured from T_p.
 
-        Shape: batch + t.shape + (m,). (During the passage, t < 0, the harmonic form does not
-        hold, paper footnote 1, so negative times are rejected.)
+        (During the passage, t < 0, the harmonic form does not hold, paper footnote 1, so
+        negative times are rejected.)
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] ≥ 0 from T_p (``passage_time``), any shape.
+
+        Returns
+        -------
+        ndarray
+            Shape batch + t.shape + (m,) [N], F positive when the tire unloads.
         """
         t = finite_array("t", t)
         if np.any(t < 0):
@@ -290,12 +338,26 @@ class PotholeResponse:
     def force(self, t):
         """Dynamic contact force F [N] at times ``t`` [s] measured from the moment the FIRST
         contact enters the pothole (t = 0), for every t ≥ 0: before a contact enters, during
-        each contact's passage and after. Shape batch + t.shape + (m,).
+        each contact's passage and after.
 
         F is Eq. (2), positive when the tire unloads (wheel load = static_load − F). Compare
         :meth:`contact_force`, whose t is measured from T_p (the last exit):
         ``force(T_p + τ) == contact_force(τ)``. Where F jumps (a slope jump at an edge, C_int ≠
-        0) the right-hand limit is returned.
+        0) the right-hand limit is returned. For the force at the exact switch and extreme
+        times of one case, see :meth:`history`.
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] ≥ 0 from t = 0, any shape; the same times for every case.
+
+        Returns
+        -------
+        ndarray
+            Shape batch + t.shape + (m,): ``force(t)[..., k, o]`` is contact o (in the order
+            of ``axle_positions``) at time t[k] (batch B = broadcast of depth, width, speed;
+            speed.shape for a RoadResponse). E.g. one depth and width, speeds (S,), t (T,):
+            (S, T, m); everything scalar and t (T,): (T, m).
         """
         t = finite_array("t", t)
         if np.any(t < 0):
