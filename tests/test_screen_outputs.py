@@ -151,6 +151,7 @@ def test_cli_lists_the_removed_siblings(work):
     assert "removed  r.geojson" in p.stdout and not (work / "r.geojson").exists()
 
 
+@pytest.mark.slow  # two `dafgen screen` subprocesses, one killed mid-run (about 9 s)
 def test_kill_9_leaves_old_or_new_files_and_the_next_run_cleans_the_temps(tmp_path):
     """A real kill -9 of `dafgen screen` mid-run (the issue: 5 orphan .X.*.tmp per kill,
     never cleaned): the outputs are absent or whole, and a clean rerun removes every
@@ -183,3 +184,24 @@ def test_kill_9_leaves_old_or_new_files_and_the_next_run_cleans_the_temps(tmp_pa
     assert _temps(tmp_path) == []
     assert len(pd.read_parquet(tmp_path / "X.parquet")) == 1
     assert sorted(n for n in os.listdir(tmp_path) if n.startswith(".")) == []
+
+
+@pytest.mark.slow  # a `dafgen screen` subprocess terminated mid-run (about 5 s)
+def test_sigterm_mid_run_removes_the_temporary_files(tmp_path):
+    """SIGTERM (``kill``; a batch system's time limit) is caught: exit 143, one line on
+    stderr, no temporary file and no output left."""
+    args = [*DAFGEN, "screen", str(SURVEY), "--fleet", str(FLEET), "--out", "X.parquet",
+            "--csv", "--chunk-rows", "100", "--no-progress"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if [p for p in tmp_path.glob(".X.cases.parquet.*.tmp") if p.stat().st_size]:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be terminated"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines() == ["dafgen: terminated (SIGTERM); temporary files removed"]
+    assert os.listdir(tmp_path) == []

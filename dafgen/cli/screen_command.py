@@ -27,6 +27,7 @@ written).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from pathlib import Path
@@ -115,11 +116,13 @@ def run(args):
                      "pip install 'dafgen[screen]' (from a source checkout: "
                      "pip install -e '.[screen]')")
     try:
-        report = screen_to_files(
-            args.survey, args.fleet, out, cases_out=args.cases, csv=args.csv, geojson=geojson,
-            figure=figure, exponent=args.exponent, chunk_rows=args.chunk_rows,
-            dask=args.dask or args.scheduler is not None, scheduler=args.scheduler,
-            n_workers=args.workers, progress=not args.no_progress)
+        with _sigterm_as_exit():
+            report = screen_to_files(
+                args.survey, args.fleet, out, cases_out=args.cases, csv=args.csv,
+                geojson=geojson, figure=figure, exponent=args.exponent,
+                chunk_rows=args.chunk_rows, dask=args.dask or args.scheduler is not None,
+                scheduler=args.scheduler, n_workers=args.workers,
+                progress=not args.no_progress)
     except (SurveyError, FleetError, VehicleFileError, ValueError, OSError) as exc:
         return _fail(str(exc).split("\n")[0])
     _print_summary(args, report)
@@ -127,6 +130,32 @@ def run(args):
         _print_errors(args, report)
         return EXIT_ROWS_FAILED
     return 0
+
+
+EXIT_TERMINATED = 128 + 15
+
+
+@contextlib.contextmanager
+def _sigterm_as_exit():
+    """SIGTERM (``kill``, a batch system's time limit) during the run becomes SystemExit(143)
+    in the main thread, so that the temporary files are removed on the way out (kill -9
+    cannot be caught: the next run removes what it leaves)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _term(signum, frame):
+        print("dafgen: terminated (SIGTERM); temporary files removed", file=sys.stderr)
+        raise SystemExit(EXIT_TERMINATED)
+
+    old = signal.signal(signal.SIGTERM, _term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _fail(msg):
