@@ -298,7 +298,13 @@ def test_sampled_cosine_converges_to_the_library_cosine():
     ([0.0], [0.0], "at least 2 samples"),
     ([0, 1, 2], [0, 1], "same length"),
     ([[0, 1]], [[0, 1]], "1-dimensional"),
-    (["a", "b"], [0, 1], "sequence of numbers"),
+    (["a", "b"], [0, 1], "must be numbers, not strings"),
+    # issue 20: the Vehicle's input rule (dafgen.checks.finite_array)
+    ([0, 0.5, 1], [0, -0.01 + 1j, 0], "must be real; it has non-zero imaginary parts"),
+    (["0", "0.5", "1"], [0, -0.01, 0], "must be numbers, not strings"),
+    ([0, 0.5, 1], ["0", "-0.01", "0"], "must be numbers, not strings"),
+    ([0, 0.5, 1], [False, True, False], "not booleans"),
+    ([0, 0.5, 1], [0, None, 0], "None"),
 ])
 def test_bad_samples(x, z, match):
     with pytest.raises(ValueError, match=match) as exc:

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dafgen.road.road import Road, traverse
+
 __all__ = ["fit_profile", "ProfileFit", "ShapeFit"]
 
 
@@ -76,8 +78,6 @@ class ProfileFit:
     def road(self, fit=None):
         """A :class:`dafgen.Road` of the fitted shape placed where it sits on the profile
         (position = start − first sample of the used window)."""
-        from dafgen.road.road import Road
-
         f = self.best if fit is None else fit
         x_lo = self.window[0]
         return Road([(f.start - x_lo, f.module, f.depth, f.width)])
@@ -91,8 +91,6 @@ class ProfileFit:
         ``profile_peak``, ``shape_peak`` (event peaks [N]) and ``relative_difference`` =
         (shape − profile)/profile. Needs library modules with phi_partial.
         """
-        from dafgen.road.road import traverse
-
         prof = self.profile.window(*self.window)
         rp = traverse(vehicle, prof, speed)
         rs = traverse(vehicle, self.road(fit), speed)

@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dafgen.road.piecewise_phi import NonFiniteDAF
+
 __all__ = ["MovingAverage"]
 
 _N = 24
@@ -144,13 +146,37 @@ class MovingAverage:
         return (1 + c) * (self._shape_ext(xi + c / 2) - self._shape_ext(xi - c / 2)) / c
 
     # ------------------------------------------------------------------ Φ
+    def _checked(self, what, values, g, x):
+        """``values`` of the original module (Φ at γ, s = x); a NaN or inf raises
+        :class:`~dafgen.road.piecewise_phi.NonFiniteDAF` naming the module, γ and s (a
+        non-finite Φ is never averaged into a force)."""
+        if values.size == 0 or np.isfinite(np.sum(values)):
+            return values
+        bad = ~np.isfinite(values)
+        if not bad.any():
+            return values
+        k = int(np.flatnonzero(bad.ravel())[0])
+        gg = complex(np.broadcast_to(g, values.shape).ravel()[k])
+        ss = float(np.broadcast_to(x, values.shape).ravel()[k])
+        name = getattr(self.mod, "NAME", getattr(self.mod, "__name__", "shape"))
+        raise NonFiniteDAF(
+            f"{self.NAME}: {name}.{what}(γ={gg:.6g}, s={ss:.6g}) is "
+            f"{complex(values.ravel()[k])!r} ({int(bad.sum())} non-finite of {values.size}); "
+            "a non-finite Φ is never averaged into a force")
+
     def _phi_ext(self, g, x):
         mod, E = self.mod, self.END_LEVEL
         x = np.asarray(x, dtype=float)
-        inside = np.asarray(mod.phi_partial(g, np.clip(x, 0.0, 1.0)), dtype=complex)
-        after = (np.exp(g * np.maximum(x - 1.0, 0.0))
-                 * (np.asarray(mod.phi(g), dtype=complex) + E) - E)
-        return np.where(x <= 0.0, 0.0, np.where(x > 1.0, after, inside))
+        xc = np.clip(x, 0.0, 1.0)
+        inside = self._checked("phi_partial",
+                               np.asarray(mod.phi_partial(g, xc), dtype=complex), g, xc)
+        whole = self._checked("phi", np.asarray(mod.phi(g), dtype=complex), g, 1.0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            after = np.exp(g * np.maximum(x - 1.0, 0.0)) * (whole + E) - E
+        past = x > 1.0
+        if np.any(past):
+            self._checked("phi", np.where(past, after, 0.0), g, x)
+        return np.where(x <= 0.0, 0.0, np.where(past, after, inside))
 
     def phi_partial(self, gamma, s):
         """Φ̄(γ', η) of the averaged shape, γ' = λ b (1 + c)/v, η ∈ [0, 1] (broadcast)."""
@@ -162,7 +188,8 @@ class MovingAverage:
         zero = g == 0
         with np.errstate(divide="ignore", invalid="ignore"):
             out = d / (c * np.where(zero, 1.0, g)) - rb
-        return np.where(zero, 0.0, out)
+        out = np.where(zero, 0.0, out)
+        return self._checked("phi_partial (averaged)", out, g, s)
 
     def phi(self, gamma):
         """Φ̄(γ') after the averaged shape: (Φ(γ) + E)(e^{γc} − 1)/(γc) − E, γ = γ'/(1 + c)."""
@@ -172,5 +199,7 @@ class MovingAverage:
         zero = z == 0
         with np.errstate(divide="ignore", invalid="ignore"):
             f = np.where(zero, 1.0, np.expm1(z) / np.where(zero, 1.0, z))
-        out = (np.asarray(self.mod.phi(g), dtype=complex) + E) * f - E
-        return np.where(g == 0, 0.0, out)
+        whole = self._checked("phi", np.asarray(self.mod.phi(g), dtype=complex), g, 1.0)
+        out = (whole + E) * f - E
+        out = np.where(g == 0, 0.0, out)
+        return self._checked("phi (averaged)", out, g, 1.0)

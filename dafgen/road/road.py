@@ -38,10 +38,10 @@ import os
 import numpy as np
 
 from dafgen.checks import positive
-from dafgen.road.profile import Profile
+from dafgen.road.piecewise import PiecewiseProfile
 from dafgen.vehicle.response import PotholeResponse, _signed_extremes_any, resolve_shape
 
-__all__ = ["Road", "RoadFeature", "RoadResponse", "traverse"]
+__all__ = ["Road", "RoadFeature", "RoadResponse", "traverse", "check_footprint"]
 
 
 class RoadFeature:
@@ -67,8 +67,8 @@ class RoadFeature:
 
     @property
     def end_level(self):
-        """Road level after the feature [m], relative to the level before it."""
-        return self.scale * float(self.module.END_LEVEL)
+        """Road level after the feature [m], relative to the level before it (never −0.0)."""
+        return self.scale * float(self.module.END_LEVEL) + 0.0
 
     def __repr__(self):
         return f"<RoadFeature {self.label} at {self.position:g}…{self.end:g} m>"
@@ -117,7 +117,7 @@ class Road:
 
     @staticmethod
     def _feature(item, i):
-        if isinstance(item, Profile):
+        if isinstance(item, PiecewiseProfile):
             item = (0.0, item)
         if not isinstance(item, (tuple, list)) or len(item) not in (2, 4):
             raise ValueError(f"road feature {i}: expected (position, shape, depth, width) or "
@@ -128,7 +128,7 @@ class Road:
                              f"contact at road position 0); got {position!r}")
         if len(item) == 2:
             prof = item[1]
-            if not isinstance(prof, Profile):
+            if not isinstance(prof, PiecewiseProfile):
                 raise ValueError(f"road feature {i}: a 2-item feature is (position, Profile); "
                                  f"got {type(prof).__name__}")
             label = f"feature {i} (profile{' ' + repr(prof.name) if prof.name else ''})"
@@ -206,7 +206,7 @@ class Road:
                 fp = f["profile"]
                 if not isinstance(fp, str):
                     raise ValueError(f"{p}: feature {i}: profile must be a file path string")
-                prof = Profile.read(os.path.join(base, fp), units=f.get("units"),
+                prof = PiecewiseProfile.read(os.path.join(base, fp), units=f.get("units"),
                                     channel=f.get("channel"))
                 items.append((f["position"], prof))
             else:
@@ -248,7 +248,7 @@ class Road:
     @property
     def end_level(self):
         """Road level after the last feature [m] (sum of the features' end levels)."""
-        return sum(f.end_level for f in self.features)
+        return sum(f.end_level for f in self.features) + 0.0
 
     def height(self, x):
         """Road height r(x) [m] (up positive) at positions x [m]: the sum of the features."""
@@ -419,6 +419,65 @@ class RoadResponse(PotholeResponse):
         return self._cache["whole"]
 
 
+def check_footprint(vehicle, road, speed, footprint):
+    """Refuse a footprint whose moving average the extreme search cannot hold in memory.
+
+    A footprint L longer than a feature of width b turns it into a stretch of about L − b
+    over which the road changes slowly; the search bisects it down to the oscillations of
+    the fastest mode (8 samples per period, at the slowest speed), so its memory grows with
+    L. The samples needed, m·Σ_f max(L − b_f, 0)·8 f_max / v_min (m contacts), must stay
+    within :data:`dafgen.road.profile_event.MAX_SEARCH_SAMPLES` (the bound the profile
+    engine and, for the whole event, ``MAX_EVENT_SAMPLES`` of the library-pothole path
+    apply); beyond, the footprint is refused, naming the largest that fits.
+
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+        Gives the eigenvalues and the contacts.
+    road : Road
+        The road before averaging.
+    speed : array_like
+        Speeds [m/s] (> 0).
+    footprint : float
+        L [m] (checked > 0 by :meth:`Road.with_footprint`).
+
+    Raises
+    ------
+    ValueError
+        One line naming L, the speed, the samples needed and the largest footprint that
+        fits.
+    """
+    from dafgen.road.profile_event import MAX_SEARCH_SAMPLES
+
+    ok = isinstance(footprint, (int, float, np.floating, np.integer)) and \
+        not isinstance(footprint, bool) and np.isfinite(footprint) and footprint > 0
+    if not ok:
+        return  # (with_footprint gives the message)
+    L = float(footprint)
+    v_lo = float(np.min(positive("speed", speed)))
+    f = float(np.max(np.abs(vehicle.eigenvalues))) / (2 * np.pi)
+    m = len(vehicle.axle_positions)
+    widths = np.array([feat.width for feat in road.features])
+    per_m = m * 8.0 * f / v_lo  # samples per metre of averaged stretch
+
+    def need(length):
+        return per_m * float(np.sum(np.maximum(length - widths, 0.0)))
+
+    if need(L) <= MAX_SEARCH_SAMPLES:
+        return
+    lo, hi = float(widths.min()), L  # need(lo) = 0 ≤ bound < need(hi)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if need(mid) <= MAX_SEARCH_SAMPLES else (lo, mid)
+    b = float(widths.min())
+    raise ValueError(
+        f"footprint = {L:g} m is too long: its moving average over a feature of width {b:g} m "
+        f"has a stretch of about {L - b:.4g} m that the event search samples at 8 per period "
+        f"of the fastest mode ({f:.3g} Hz), about {need(L):.3g} samples at {v_lo:.4g} m/s, "
+        f"more than MAX_SEARCH_SAMPLES = {MAX_SEARCH_SAMPLES:g} (memory); the largest "
+        f"footprint that fits is {lo:.4g} m (a tire's contact length is about 0.1–0.3 m)")
+
+
 def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     """Whole-event tire forces of ``vehicle`` over ``road`` at ``speed`` [m/s] (any shape).
 
@@ -448,12 +507,13 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     speeds dealt out in turn, at least ``dafgen.vehicle.response.MIN_CASES_PER_WORKER`` per
     process; same code and results to rounding, as in ``vehicle.pothole``).
     """
-    if isinstance(road, Profile):
+    if isinstance(road, PiecewiseProfile):
         road = Road([(0.0, road)])
     if not isinstance(road, Road):
         raise ValueError(f"traverse: road must be a dafgen.Road or a dafgen.Profile; got "
                          f"{type(road).__name__}")
     if footprint is not None:
+        check_footprint(vehicle, road, speed, footprint)
         road = road.with_footprint(footprint)
     return RoadResponse(vehicle, road, speed, footprint=footprint, engine=engine,
                         workers=workers)
