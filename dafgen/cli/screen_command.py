@@ -59,6 +59,13 @@ def _positive_int(text):
 
 
 def register(sub):
+    """Add the ``screen`` command to the CLI's subparsers.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``dafgen`` command's subparsers.
+    """
     p = sub.add_parser(
         "screen", help="rank a pothole survey by the wheel loads of a traffic fleet",
         description=__doc__.split("\n\n")[0].replace("``", ""),
@@ -100,6 +107,17 @@ def register(sub):
 
 
 def run(args):
+    """Run ``dafgen screen``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+
+    Returns
+    -------
+    int
+        The exit status: 0 all rows computed, 1 some rows failed, 2 bad input, 143 SIGTERM.
+    """
     from dafgen.screening.run import FleetError, SurveyError, screen_to_files
     from dafgen.vehicle.files import VehicleFileError
 

@@ -41,7 +41,27 @@ _CASE_NAME = {"event_peak": "event_peak_n", "max_load": "max_load_n", "min_load"
 
 @dataclass
 class ScreenSpec:
-    """Everything :func:`screen_chunk` needs (picklable: it travels to Dask workers)."""
+    """Everything :func:`screen_chunk` needs (picklable: it travels to Dask workers).
+
+    Attributes
+    ----------
+    columns : dafgen.screening.survey.Columns
+        Which survey column holds what.
+    fleet : dafgen.screening.fleet.Fleet
+    exponent : float
+        n of the damage indicator Σ (max_load / static_load)^n.
+    package : str
+        The generated DAF package the shapes come from.
+    survey_columns : tuple of str
+        The survey's columns in file order (carried to the output).
+    known_shapes : tuple of str
+        The library shapes of ``package``.
+    base_dir : str
+        The folder profile files in the shape column are relative to.
+    output_paths : tuple of str
+        The files the run writes: a profile file among them stops the run
+        (:class:`dafgen.outputs.OutputError`).
+    """
 
     columns: Columns
     fleet: Fleet
@@ -87,12 +107,29 @@ def _numbers(series):
 
 
 def screen_chunk(df, spec):
-    """Screen one chunk of survey rows (a DataFrame with ``row`` and the survey's columns).
+    """Screen one chunk of survey rows; the same function runs in-process and on Dask workers.
 
-    Returns one row per survey row: ``row``, the survey's columns (numbers parsed), the
-    :data:`RESULT_COLUMNS` except ``rank``, and one column per (vehicle, speed slot,
-    quantity) named ``vehicle|slot|quantity`` (split into the per-case table by
-    :func:`cases_from_wide`). The same function runs in-process and on Dask workers.
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The rows (:func:`dafgen.screening.io.read_part`): ``row`` (1-based survey row), for
+        CSV ``line``, and the survey's columns.
+    spec : ScreenSpec
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per survey row, in order: ``row``, the survey's columns (the numeric ones
+        parsed), :data:`~dafgen.screening.survey.RESULT_COLUMNS` except ``rank``, and one column
+        per (vehicle, speed slot, quantity) named ``vehicle|slot|quantity`` (split off by
+        :func:`summary_from_wide` and :func:`cases_from_wide`). Forces N, speeds m/s; loads
+        positive pressing on the road, F positive when the tire unloads. A row that fails has
+        NaN results and its reasons in ``error``.
+
+    Raises
+    ------
+    dafgen.outputs.OutputError
+        A profile file named in the shape column is one of ``spec.output_paths``.
     """
     import pandas as pd
 
@@ -447,13 +484,38 @@ def _unit_cache(fv, shape, package):
 
 # ============================================================================ splitting
 def summary_from_wide(wide):
-    """The per-irregularity part of :func:`screen_chunk`'s output (no case columns)."""
+    """The per-irregularity part of :func:`screen_chunk`'s output (no case columns).
+
+    Parameters
+    ----------
+    wide : pandas.DataFrame
+        :func:`screen_chunk`'s output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``row``, the survey's columns and the result columns (no ``rank`` yet).
+    """
     keep = [c for c in wide.columns if _SEP not in c and c != "line"]
     return wide[keep]
 
 
 def cases_from_wide(wide, fleet):
-    """The per-case table: one line per computed irregularity × vehicle × speed."""
+    """The per-case table: one line per computed irregularity × vehicle × speed.
+
+    Parameters
+    ----------
+    wide : pandas.DataFrame
+        :func:`screen_chunk`'s output.
+    fleet : dafgen.screening.fleet.Fleet
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`~dafgen.screening.survey.CASE_COLUMNS`, then ``event_peak_c{k}_n`` [N] and
+        ``load_ratio_c{k}`` per contact k (NaN past a vehicle's contacts); ordered by survey
+        row, then fleet order, then speed slot. Failed rows have no cases.
+    """
     import pandas as pd
 
     ok = (wide["error"] == "").to_numpy()
@@ -489,7 +551,18 @@ def cases_from_wide(wide, fleet):
 
 
 def rank_by_damage(damage):
-    """Rank 1 = largest damage; ties keep survey order; NaN (failed rows) get no rank."""
+    """Rank 1 = largest damage; ties keep survey order; NaN (failed rows) get no rank.
+
+    Parameters
+    ----------
+    damage : array_like
+        The traffic-weighted damage of every row (NaN for failed rows).
+
+    Returns
+    -------
+    pandas.arrays.IntegerArray
+        The ranks, <NA> for failed rows.
+    """
     import pandas as pd
 
     d = np.asarray(damage, float)
@@ -502,6 +575,21 @@ def rank_by_damage(damage):
 
 
 def insert_rank(summary, rank=None):
+    """The summary with a ``rank`` column inserted before ``error``.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        Rows of :func:`summary_from_wide`.
+    rank : array_like, optional
+        The ranks of these rows (default: :func:`rank_by_damage` of their ``damage``; give
+        them when the summary is one chunk of a longer survey).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with ``rank``.
+    """
     rank = rank_by_damage(summary["damage"].to_numpy()) if rank is None else rank
     pos = list(summary.columns).index("error")
     summary = summary.copy()

@@ -26,10 +26,24 @@ class FleetError(ValueError):
 class FleetVehicle:
     """One vehicle of a fleet: its model, static loads, share of traffic and speeds.
 
-    ``speeds`` [m/s] is a tuple, or None when the speeds are the survey row's speed limit
-    times ``spread``; ``speed_weights`` (sum 1) weight the speeds in the traffic damage.
-    ``model_path`` is the vehicle file read (None for a built-in model): an input file, which
-    no output may overwrite.
+    Attributes
+    ----------
+    name : str
+        Unique in the fleet.
+    model : str
+        A built-in vehicle name or the vehicle file as written in the fleet file.
+    vehicle : dafgen.Vehicle
+        The model, with static loads [N per contact].
+    share : float
+        Its share of the traffic (the fleet's shares sum to 1).
+    speeds : tuple of float or None
+        The speeds [m/s], or None when they are the survey row's speed limit times ``spread``.
+    spread : tuple of float or None
+        Factors on the speed limit.
+    speed_weights : tuple of float
+        Weights of the speeds in the traffic damage (sum 1).
+    model_path : str or None
+        The vehicle file read (None for a built-in model): an input no output may overwrite.
     """
 
     name: str
@@ -62,7 +76,15 @@ class FleetVehicle:
 
 @dataclass
 class Fleet:
-    """The traffic: :class:`FleetVehicle` s whose shares sum to 1."""
+    """The traffic: :class:`FleetVehicle` s whose shares sum to 1.
+
+    Attributes
+    ----------
+    vehicles : list of FleetVehicle
+    source : str
+        The fleet file, or ``'<fleet>'`` for one built in Python.
+    description : str
+    """
 
     vehicles: list
     source: str = "<fleet>"
@@ -107,7 +129,19 @@ def load_fleet(path):
         # speed limit times each factor
         speed_weights = [0.5, 0.5]     # optional, one per speed, sum 1 (default equal)
 
-    Raises :class:`FleetError` naming the file, the vehicle and the key for every rule.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The fleet TOML file.
+
+    Returns
+    -------
+    Fleet
+
+    Raises
+    ------
+    FleetError
+        Naming the file, the vehicle and the key, for every rule above.
     """
     path = Path(path)
     where = str(path)

@@ -46,7 +46,23 @@ class SurveyError(ValueError):
 
 @dataclass(frozen=True)
 class SurveySource:
-    """Where a survey comes from: kind 'csv', 'parquet' or 'frame'."""
+    """Where a survey comes from.
+
+    Attributes
+    ----------
+    kind : str
+        ``'csv'``, ``'parquet'`` or ``'frame'``.
+    name : str
+        The file path, or ``'<DataFrame>'``.
+    columns : tuple of str
+        Column names in file order.
+    n_rows : int
+        Data rows (blank CSV lines not counted).
+    header_line, data_start : int
+        CSV: the 1-based line number of the header, the byte offset of the line after it.
+    frame : pandas.DataFrame or None
+        The DataFrame, for kind ``'frame'``.
+    """
 
     kind: str
     name: str            # file path, or '<DataFrame>'
@@ -59,7 +75,16 @@ class SurveySource:
 
 @dataclass(frozen=True)
 class Part:
-    """One chunk of the survey: rows start_row+1 … start_row+n_rows."""
+    """One chunk of the survey: rows ``start_row + 1`` … ``start_row + n_rows`` (1-based).
+
+    Attributes
+    ----------
+    index, start_row, n_rows : int
+    byte_start, byte_end, first_line : int
+        CSV: the byte range of the chunk's lines and the line number of its first byte.
+    row_groups : tuple of (int, int)
+        Parquet: (row group, first survey row of the group) of the groups the chunk touches.
+    """
 
     index: int
     start_row: int
@@ -71,7 +96,23 @@ class Part:
 
 
 def open_survey(survey):
-    """A :class:`SurveySource` for a path (.csv, .parquet/.pq) or a pandas DataFrame."""
+    """Open a survey: its kind, columns and number of rows (the rows are read later).
+
+    Parameters
+    ----------
+    survey : str, os.PathLike or pandas.DataFrame
+        A .csv (or .txt) or .parquet (.pq) file, or a DataFrame.
+
+    Returns
+    -------
+    SurveySource
+
+    Raises
+    ------
+    SurveyError
+        No such file, an unknown file type, an unreadable file, an empty CSV, or an empty or
+        repeated column name (the message names the file and the line).
+    """
     import pandas as pd
 
     if isinstance(survey, pd.DataFrame):
@@ -141,7 +182,19 @@ def _decode(path, raw, lineno):
 
 
 def plan_parts(src, chunk_rows):
-    """Cut the survey into :class:`Part` s of at most ``chunk_rows`` rows."""
+    """Cut the survey into :class:`Part` s of at most ``chunk_rows`` rows.
+
+    Parameters
+    ----------
+    src : SurveySource
+    chunk_rows : int
+        At least 1.
+
+    Returns
+    -------
+    list of Part
+        In survey order; empty for a survey without rows.
+    """
     if not (isinstance(chunk_rows, int) and chunk_rows >= 1):
         raise ValueError(f"chunk_rows must be an integer ≥ 1; got {chunk_rows!r}")
     parts = []
@@ -190,7 +243,19 @@ def plan_parts(src, chunk_rows):
 
 
 def read_part(src, part):
-    """The rows of one :class:`Part` as a DataFrame with ``row`` (and, for CSV, ``line``)."""
+    """The rows of one :class:`Part`.
+
+    Parameters
+    ----------
+    src : SurveySource
+    part : Part
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``row`` (1-based survey row), for CSV ``line`` (1-based file line) and
+        :data:`FIELD_COUNT`, then the survey's columns (CSV cells as text, untouched).
+    """
     import numpy as np
     import pandas as pd
 

@@ -35,7 +35,25 @@ __all__ = ["screen_to_files", "ScreenReport", "geometric_comparison", "output_se
 
 @dataclass
 class ScreenReport:
-    """What :func:`screen_to_files` did: counts, the failed rows, the written files."""
+    """What :func:`screen_to_files` did.
+
+    Attributes
+    ----------
+    n_rows, n_failed, n_lift_off : int
+        Survey rows, rows that could not be computed, rows with lift-off in some case.
+    errors : list of (int, int or None, str)
+        (row, CSV line, message) of the first :data:`MAX_LISTED_ERRORS` failed rows.
+    files : list of str
+        The files written.
+    removed : list of str
+        Members of the output set left by an earlier run and removed (:func:`output_set`).
+    removed_temps : list of str
+        Temporary files of killed runs removed.
+    top : pandas.DataFrame or None
+        The 10 highest-ranked rows.
+    geometric : dict
+        :func:`geometric_comparison`.
+    """
 
     n_rows: int = 0
     n_failed: int = 0
@@ -54,19 +72,42 @@ MAX_LISTED_ERRORS = 1000
 def screen_to_files(survey, fleet, out, *, cases_out=None, csv=False, geojson=None,
                     figure=None, exponent=DEFAULT_EXPONENT, chunk_rows=20_000, dask=False,
                     scheduler=None, n_workers=2, progress=False, package="generated"):
-    """Screen and write the results; returns a :class:`ScreenReport`.
+    """Screen a survey and write the results; returns a :class:`ScreenReport`.
 
-    * ``out`` (.parquet): one row per irregularity (as :func:`screen` returns);
-    * ``cases_out`` (default ``<out stem>.cases.parquet``): one row per irregularity ×
-      vehicle × speed (:data:`CASE_COLUMNS`);
-    * ``csv=True``: CSV copies of both (``.csv`` next to them), opened by
-      :data:`CSV_HEADER_LINES` ``#`` comment lines giving the units and signs
-      (:func:`csv_units_header`; read with ``pandas.read_csv(path, skiprows=4)``);
-    * ``geojson`` (default ``<out stem>.geojson`` when the survey has lon/lat, False for
-      none): a FeatureCollection of points with the per-irregularity columns;
-    * ``figure`` (a .png path, or None): load ratio against depth and width with the
-      geometric repair rule drawn.
+    Parameters
+    ----------
+    survey, fleet, exponent, chunk_rows, dask, scheduler, n_workers, progress, package
+        As for :func:`dafgen.screening.run.screen`.
+    out : str or os.PathLike
+        The per-irregularity table, ``<stem>.parquet`` (as :func:`~dafgen.screening.run.screen`
+        returns it, ranked).
+    cases_out : str or os.PathLike, optional
+        The per-case table (default ``<stem>.cases.parquet``): one row per irregularity ×
+        vehicle × speed (:data:`~dafgen.screening.survey.CASE_COLUMNS`).
+    csv : bool
+        Also write CSV copies of both (``.csv`` next to them), opened by
+        :data:`CSV_HEADER_LINES` ``#`` comment lines with the units and signs
+        (:func:`csv_units_header`; read with ``pandas.read_csv(path, skiprows=4)``).
+    geojson : str, os.PathLike, None or False
+        GeoJSON points with the per-irregularity columns: default ``<stem>.geojson`` when the
+        survey has lon/lat, False for none.
+    figure : str, os.PathLike or None
+        A .png: load ratio against depth and width with the geometric rule, and lift-off
+        (:func:`dafgen.screening.plot.screening_figure`).
 
+    Returns
+    -------
+    ScreenReport
+
+    Raises
+    ------
+    dafgen.outputs.OutputError
+        An output path that is an input file or a missing folder (nothing written).
+    SurveyError, FleetError, ValueError
+        As for :func:`~dafgen.screening.run.screen`.
+
+    Notes
+    -----
     The survey streams through in chunks: the per-case table is written chunk by chunk and
     the per-irregularity table is ranked in a second pass over a temporary file, so memory
     stays bounded by the chunk size (plus a few numbers per row for the ranking and the
@@ -299,8 +340,20 @@ def _si_depth_width(summ, cs):
 def geometric_comparison(depth, width, damage, rank):
     """How the ranking by load differs from the geometric rule (depth ≥ 40 mm, width ≥ 200 mm).
 
-    With N_g = rows the rule selects: the share of the top N_g rows by damage that the rule
-    also selects, and how many rule-selected rows rank below N_g.
+    Parameters
+    ----------
+    depth, width : numpy.ndarray
+        Of every row [m].
+    damage : numpy.ndarray
+        Traffic-weighted damage (NaN for failed rows).
+    rank : array_like
+        :func:`~dafgen.screening.chunk.rank_by_damage`.
+
+    Returns
+    -------
+    dict
+        ``computed`` rows; ``rule_selected`` = N_g, the rows the rule selects; ``top_by_damage``,
+        the rows ranked ≤ N_g; ``both``, rows in both; ``overlap`` = both / N_g (NaN if N_g = 0).
     """
     ok = np.isfinite(damage)
     rule = ok & (depth >= GEOMETRIC_RULE[0]) & (width >= GEOMETRIC_RULE[1])

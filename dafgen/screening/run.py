@@ -109,11 +109,29 @@ def screen(survey, fleet, *, exponent=DEFAULT_EXPONENT, chunk_rows=20_000, dask=
     package : str
         The generated DAF package to take shapes from (default the library).
 
-    The summary has ``row`` (1-based survey row), the survey's columns, and
-    :data:`RESULT_COLUMNS`; loads are positive pressing on the road, F positive when the
-    tire unloads; speeds m/s; forces N. Rows that failed have NaN results, ``rank`` <NA>
-    and the reason in ``error``. Raises SurveyError / FleetError / ValueError for input
-    that cannot be screened at all.
+    Returns
+    -------
+    summary : pandas.DataFrame
+        One row per survey row, in survey order: ``row`` (1-based survey row), the survey's
+        columns, and :data:`RESULT_COLUMNS` (units in the names: ``_n`` N, ``_m_s`` m/s).
+        Loads are positive pressing on the road, F positive when the tire unloads. Rows
+        that failed have NaN results, ``rank`` <NA> and the reason in ``error``.
+    cases : pandas.DataFrame
+        With ``cases=True`` only, returned as ``(summary, cases)``: one row per computed
+        irregularity × vehicle × speed, :data:`CASE_COLUMNS` and per contact
+        ``event_peak_c{k}_n``, ``load_ratio_c{k}``.
+
+    Raises
+    ------
+    SurveyError, FleetError, ValueError
+        Input that cannot be screened at all (one line naming the file and the rule).
+
+    Warns
+    -----
+    dafgen.checks.UnitsWarning
+        A speed limit column without a unit in its name, or m/s values over 70.
+    dafgen.screening.survey.SurveyWarning
+        Duplicate ids (the first few and their count).
     """
     import pandas as pd
 

@@ -20,6 +20,29 @@ clear "cannot connect" error."""
 
 
 def prepare(survey, fleet, exponent, chunk_rows, package):
+    """Read the fleet, open the survey, resolve its columns and cut it into parts.
+
+    Parameters
+    ----------
+    survey : path or pandas.DataFrame
+    fleet : path or dafgen.screening.fleet.Fleet
+    exponent : float
+        The damage exponent, finite and > 0.
+    chunk_rows : int
+    package : str
+        The generated DAF package.
+
+    Returns
+    -------
+    src : dafgen.screening.io.SurveySource
+    parts : list of dafgen.screening.io.Part
+    spec : dafgen.screening.chunk.ScreenSpec
+
+    Raises
+    ------
+    SurveyError, FleetError, ValueError
+        Input that cannot be screened at all.
+    """
     from dafgen.library import known_shapes
     from dafgen.screening.io import open_survey, plan_parts
 
@@ -37,7 +60,29 @@ def prepare(survey, fleet, exponent, chunk_rows, package):
 
 
 def iter_wide(src, parts, spec, *, dask=False, scheduler=None, n_workers=2, progress=False):
-    """Yield :func:`screen_chunk`'s output part by part, in survey order."""
+    """:func:`~dafgen.screening.chunk.screen_chunk`'s output part by part, in survey order.
+
+    The whole-survey checks (:class:`SurveyChecks`) run on the way; their warnings come once
+    the last part is through.
+
+    Parameters
+    ----------
+    src : dafgen.screening.io.SurveySource
+    parts : list of dafgen.screening.io.Part
+    spec : dafgen.screening.chunk.ScreenSpec
+    dask : bool
+        Run the parts on a Dask ``distributed`` cluster (same parts, identical results).
+    scheduler : str, optional
+        Address of a running scheduler; default a new LocalCluster of ``n_workers``.
+    n_workers : int
+    progress : bool
+        A tqdm progress bar on stderr.
+
+    Yields
+    ------
+    pandas.DataFrame
+        One :func:`~dafgen.screening.chunk.screen_chunk` output per part.
+    """
     from dafgen.screening.io import read_part
 
     bar = _progress(src.n_rows, progress)

@@ -124,7 +124,21 @@ while the row's depth and width still give its geometry (the geometric rule)."""
 
 @dataclass(frozen=True)
 class Columns:
-    """Which survey column holds what, and its unit factor to SI."""
+    """Which survey column holds what, and its unit factor to SI.
+
+    Attributes
+    ----------
+    id, depth, width : str
+        The column names (``depth`` is ``depth``, ``depth_m`` or ``depth_mm``, ...).
+    depth_scale, width_scale : float
+        Factor to metres (1e-3 for ``_mm``).
+    shape, speed_limit, chainage, lon, lat : str or None
+        The optional columns present.
+    speed_limit_scale : float
+        Factor to m/s (1/3.6 for ``speed_limit_kmh``).
+    numeric : tuple of str
+        The columns parsed as numbers.
+    """
 
     id: str
     depth: str
@@ -141,7 +155,32 @@ class Columns:
 
 
 def resolve_columns(name, columns, fleet):
-    """The :class:`Columns` of a survey with these column names; SurveyError if unusable."""
+    """The :class:`Columns` of a survey with these column names.
+
+    Parameters
+    ----------
+    name : str
+        The survey, for the messages.
+    columns : sequence of str
+        Its column names.
+    fleet : dafgen.screening.fleet.Fleet
+        Whether a speed limit column is required.
+
+    Returns
+    -------
+    Columns
+
+    Raises
+    ------
+    SurveyError
+        A required column missing, two columns for one quantity, lon without lat, or a column
+        with an output column's name.
+
+    Warns
+    -----
+    dafgen.checks.UnitsWarning
+        A speed limit column named plain ``speed_limit`` (no unit in its name).
+    """
     cols = set(columns)
 
     def one_of(what, options, required=True):
