@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "fa1f39d027f0b777228b2c78505e72a6",
-    "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
-    "gaussian.py": "e62d088b237a277814429519568a7877",
-    "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",
-    "poly2.py": "c1fa995f0bb6ab4c5a0d35ff51de03bb",
-    "poly4.py": "11a4f286d640c8fd3a55d79797d59bb8",
-    "ramp.py": "64e39cbf601ade76993de9f8c9792032",
-    "settlement.py": "d8134fefdcb03b2d23535b98e8cfbdbd",
-    "sin4.py": "19977d95c85179d0733ce6d9593088ad",
-    "trapezoid.py": "5cd88cfa77f7d88c640d23c8d0066bc8",
-    "triangle.py": "2aa57ecc0b91a466403b610946869c77",
+    "circular_arc.py": "3b2723944f70cc481596cb52a89c91e7",
+    "cosine.py": "88dc1acb0e21d485679758640ca6d6da",
+    "gaussian.py": "02a7f3d8e9389de830abcffe51c15b00",
+    "half_sine.py": "0bfcafc05186041d52efaa87d26c661b",
+    "poly2.py": "b742bdc1ccdfe7a0943b3eee1a15cf3c",
+    "poly4.py": "aae0e704cdb6b61035184337cdc23143",
+    "ramp.py": "5907f04cd77c2944520302acf09dea63",
+    "settlement.py": "d550c16a4fcb68e4663cfd9f79910b03",
+    "sin4.py": "cd37d63b0d94e8a2dbb243efa1999058",
+    "trapezoid.py": "367a9115d53942f5fb2e9c7ace607dae",
+    "triangle.py": "de4406fdac4b61f545c0bc0179a1d812",
 }
 
 __all__ = list(SHAPES)

@@ -2,7 +2,6 @@
 command line (:mod:`dafgen.codegen`, imported only when one of them runs).
 """
 
-import importlib
 import sys
 from pathlib import Path
 
@@ -16,22 +15,25 @@ def _stderr(message):
 def _generate(args):
     from dafgen.codegen.generate import generate
 
+    shapes = Path(args.shapes)
+    if not shapes.is_dir():
+        hint = ("the library installed with dafgen needs no generation; for your own shapes "
+                "write one with `dafgen new NAME EXPR --shapes DIR`, then run `dafgen generate "
+                "--shapes DIR --out PACKAGE`")
+        _stderr(f"error: {shapes}: shapes directory does not exist; {hint}")
+        return 2
     return generate(args.shapes, args.out, check=args.check, use_cache=not args.no_cache,
                     error=_stderr, time_limit=args.time_limit,
                     force=args.force or args.no_cache, verbose=args.verbose)
 
 
-def _import_package(out):
-    out = Path(out).resolve()
-    sys.path.insert(0, str(out.parent))
-    importlib.invalidate_caches()
-    return out.name
-
-
 def _shapes(args):
-    package = _import_package(args.out)
+    if args.rules:
+        print(shape_rules())
+        return 0
     from dafgen.library import daf, known_shapes
 
+    package = "generated" if args.out is None else str(Path(args.out).resolve())
     try:
         names = known_shapes(package)
     except ValueError as exc:
@@ -52,6 +54,49 @@ def _shapes(args):
             f"series |gamma - {_center(b['center'])}| < {b['radius']:.3g}" for b in disks)
             + f"; {[b for b in mod.BRANCHES if b['kind'] != 'series'][0]['kind']} elsewhere")
     return 0
+
+
+def shape_rules():
+    """The rules of a shape file, as ``dafgen shapes --rules`` and ``dafgen new --help``
+    print them.
+
+    Returns
+    -------
+    str
+        The rules, wrapped to 88 columns (the whitelist is read from the generator).
+    """
+    import textwrap
+
+    from dafgen.codegen.safe_expr import CONSTANTS, FUNCTIONS
+
+    functions = ", ".join(sorted(FUNCTIONS))
+    constants = ", ".join(c for c in CONSTANTS if c not in ("True", "False"))
+    paragraphs = [
+        "A shape file is NAME.py in a shapes folder. NAME: lower case letters, digits and "
+        "underscores, starting with a letter, at most 28 characters; files starting with _ "
+        "are skipped. The file is parsed, never executed, and holds, in this order:",
+        "1. a module docstring; its first line is the shape's description;",
+        "2. imports, only these: 'from dafgen import xi', and 'from sympy import NAME, ...' "
+        "of the functions and constants below (no aliases, no other module);",
+        "3. optional helper assignments 'u = <expression>' (not to xi or to names starting "
+        "with _), and exactly one 'r = <expression in xi>'. Nothing else: no def, lambda, "
+        "loops, attribute access (sympy.sin), subscripts or keyword arguments.",
+        "Expressions: numbers, xi, the helper names, + - * / ** (use ** for powers), and "
+        f"calls of: {functions}; constants: {constants}. Comparisons (< <= > >=) and "
+        "and/or/True/False only in Piecewise conditions: Piecewise((2*xi, xi < 1/2), "
+        "(2 - 2*xi, True)).",
+        "The shape r(xi) on 0 <= xi <= 1: real, finite and continuous; r(0) = 0; not "
+        "constant. r(1) = 0 is a pothole or bump; r(1) != 0 is a step, ramp or settlement "
+        "(the road ends at depth*r(1) below its start; END_LEVEL). A shape whose range "
+        "(max - min) is not 1 is divided by its range, with a note (the depth is the "
+        "peak-to-peak depth). Sizes are bounded: 2000 syntax nodes, 100 levels of "
+        "nesting, 60 digits per number, exponents up to 100.",
+        "Then: 'dafgen generate --shapes DIR --out PACKAGE' derives and checks it (seconds "
+        "to a minute per shape; unchanged shapes are not derived again), and "
+        "'--package PACKAGE' (CLI) or dafgen.daf(NAME, package='./PACKAGE') uses it.",
+    ]
+    return "\n".join(textwrap.fill(p, width=88, subsequent_indent="   " if p[:2] in
+                                   ("1.", "2.", "3.") else "") for p in paragraphs)
 
 
 def _center(c):
@@ -108,8 +153,27 @@ def _new(args):
     except OSError as exc:
         _stderr(f"error: {path}: cannot write the shape file ({exc.strerror or exc})")
         return 2
-    print(f"wrote {path}; run `dafgen generate` to add it to the library")
+    print(f"wrote {path}; next: {_next_command(args.shapes, args.name)}")
     return 0
+
+
+def _next_command(shapes, name):
+    """The command that builds the shape just written (and how to use it after)."""
+    folder = Path(shapes)
+    try:
+        from dafgen.library import library_path
+
+        is_library = folder.resolve() == (library_path().parent / "shapes").resolve()
+    except ValueError:
+        is_library = False
+    if is_library:
+        return "`dafgen generate` (adds it to the library; only the new shape is derived)"
+    stem = folder.resolve().name
+    out = f"{stem}_generated" if stem.isidentifier() else "my_generated"
+    if folder.parent != Path("."):
+        out = str(folder.parent / out)
+    return (f"`dafgen generate --shapes {shapes} --out {out}`, then use it with "
+            f"`--package {out}` or dafgen.daf({name!r}, package='./{out}')")
 
 
 def _shape_text(description, expr):
@@ -141,9 +205,38 @@ def _sympy_imports(code):
     return f"from sympy import {', '.join(wanted)}\n" if wanted else ""
 
 
+GENERATE_DESCRIPTION = """\
+Derive every shape file of --shapes into the numpy package --out: closed form (or a
+fallback), series disks and the partial DAF, each module checked against raised-precision
+references (the gates) before anything is written; the package is switched in whole.
+
+Each module's header carries a stamp (a hash of its shape file and of the generator). A
+module whose stamp and manifest digest are current is kept as it is: with nothing changed,
+`dafgen generate` derives nothing and writes nothing (seconds); a new or changed shape is
+derived alone. --force derives every shape and reruns every gate. --check compares stamps
+and digests (seconds; exit 1 and the list of stale or hand-edited files); --check --force
+derives everything in memory and compares the bytes (minutes). Exit status: 0 done or up to
+date, 1 stale (--check), 2 bad input (one error line; nothing written)."""
+
+SHAPES_DESCRIPTION = """\
+List the shapes of a generated package, with their formula r(xi), closed form Phi(gamma),
+method and branches: the library installed with dafgen by default (whatever the working
+folder holds), or the package in folder --out. --rules prints the rules of a shape file."""
+
+
 def register(sub):
-    """Add ``generate``, ``shapes`` and ``new`` to ``dafgen``'s subparsers."""
-    g = sub.add_parser("generate", help="derive shapes/ into the generated/ DAF library")
+    """Add ``generate``, ``shapes`` and ``new`` to ``dafgen``'s subparsers.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``dafgen`` command's subparsers.
+    """
+    import argparse
+
+    g = sub.add_parser("generate", help="derive shape files into a generated DAF package",
+                       description=GENERATE_DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     g.add_argument("--shapes", default="shapes", help="folder of shape files (default shapes)")
     g.add_argument("--out", default="generated", help="output package folder (default generated)")
     g.add_argument("--check", action="store_true",
@@ -160,14 +253,22 @@ def register(sub):
                    help="wall-clock limit on the derivation of one shape (default "
                         "600 s; 0 = no limit)")
     g.set_defaults(func=_generate)
-    s = sub.add_parser("shapes", help="list shapes with their formula and Phi")
-    s.add_argument("--out", default="generated", help="generated package folder")
+    s = sub.add_parser("shapes", help="list shapes with their formula and Phi; --rules: the "
+                                      "shape-file rules",
+                       description=SHAPES_DESCRIPTION)
+    s.add_argument("--out", default=None, metavar="DIR",
+                   help="a generated package folder (default: the installed library)")
+    s.add_argument("--rules", action="store_true",
+                   help="print the rules of a shape file and exit")
     s.set_defaults(func=_shapes)
     n = sub.add_parser(
         "new", help="write a shape file from an expression string",
-        description="Write shapes/NAME.py from an expression in xi (parsed without eval and "
-                    "checked against every shape rule before anything is written). An "
-                    "expression starting with '-' is fine: dafgen new neg '-xi*(xi-1)*4'.")
+        description="Write DIR/NAME.py (--shapes DIR, default shapes) from an expression in "
+                    "xi, parsed without eval and checked against every shape rule before "
+                    "anything is written. An expression starting with '-' is fine: dafgen "
+                    "new neg '-xi*(xi-1)*4'. It prints the command that builds it next.",
+        epilog="Shape-file rules:\n\n" + shape_rules(),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     n.add_argument("name", help="shape name: lower case letters, digits and underscores, "
                                 "starting with a letter, at most 28 (the file is NAME.py)")
     n.add_argument("expr", help="expression in xi on 0 <= xi <= 1 with r(0) = 0 (and r(1) = "

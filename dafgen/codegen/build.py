@@ -197,18 +197,41 @@ def _render(source, rel_source, valid, zero, disks, outer_code, closed_text, met
     return code
 
 
-def build(source, rel_source, log=print, gates=True):
+def build(source, rel_source, log=print, gates=True, note=None):
     """Build the generated module text for one :class:`~dafgen.codegen.shape_file.ShapeSource`.
 
     ``gates=False`` skips the self-checks of the finished module (Φ against the closed form,
     ``phi_partial`` against quadrature, ``shape``/``slope`` against the expression). They
     only ever refuse, never change the text, so ``dafgen generate --check`` (which writes
     nothing) compares bytes without them; everything that is written passes them.
+
+    Parameters
+    ----------
+    source : dafgen.codegen.shape_file.ShapeSource
+        The shape file, read.
+    rel_source : str
+        How the header names it (``shapes/cosine.py``); part of the stamp.
+    log : callable
+        Where the stage lines go.
+    gates : bool
+        Run the self-checks (False only for a check that writes nothing).
+    note : callable, optional
+        Where validation's notes go (a normalization, ...); default ``log``.
+
+    Returns
+    -------
+    Built
+        The module text, its method line and the seconds spent.
+
+    Raises
+    ------
+    ShapeError
+        A rule is broken, or a gate refuses the module.
     """
     start = time.perf_counter()
     valid = validate(source.expr, str(source.path))
-    for note in valid.notes:
-        log(f"{source.name}: {note}")
+    for line in valid.notes:      # what validation changed (a normalization, ...)
+        (note or log)(f"{source.name}: {line}")
     symmetric = _symmetric(valid.expr)
     quadrature = ShapeQuadrature(valid.pieces)
     say = lambda m: log(f"{source.name}: {m}")  # noqa: E731

@@ -103,9 +103,10 @@ def _kill_point(point):
 
 
 class _Cache:
-    def __init__(self, out_dir, enabled):
+    def __init__(self, out_dir, enabled, read=True):
         self.dir = Path(out_dir) / CACHE_DIR
         self.enabled = enabled
+        self.read = read            # False (--force): write entries, never use them
         self.version = generator_version()
 
     def key(self, source, rel):
@@ -114,7 +115,7 @@ class _Cache:
     def get(self, source, rel, gated=True):
         """The cached entry, or None; ``gated`` asks for one that passed the self-checks
         (an entry made by ``--check`` did not, and is only good for another check)."""
-        if not self.enabled:
+        if not (self.enabled and self.read):
             return None
         path = self.dir / f"{source.name}.json"
         try:
@@ -233,7 +234,7 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print, time_limit=None, g
     """
     seconds = limits.BUILD_SECONDS if time_limit is None else time_limit
     sources = _read_sources(shapes_dir, out_dir)
-    cache = _Cache(out_dir, use_cache and not force)
+    cache = _Cache(out_dir, use_cache, read=not force)
     manifest = None if force else read_manifest(out_dir)
     files, todo = {}, []
     for source, rel in sources:
@@ -248,8 +249,9 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print, time_limit=None, g
             todo.append((source, rel))
         files[f"{source.name}.py"] = text
     kept = len(sources) - len(todo)
-    estimates = {s.name: cache.seconds(s.name) or DEFAULT_SECONDS for s, _ in todo}
-    progress = Progress(estimates, log)
+    measured = {s.name: cache.seconds(s.name) for s, _ in todo}
+    estimates = {name: value or DEFAULT_SECONDS for name, value in measured.items()}
+    progress = Progress(estimates, log, known=[n for n, v in measured.items() if v])
     what = "every gate" if gates else "no gates (a check writes nothing)"
     log(f"{_relative(shapes_dir, out_dir, budget=200)} -> {out_dir}: {len(sources)} shapes; "
         f"{kept} current{' (stamp and manifest digest match)' if kept else ''}, "
@@ -262,7 +264,7 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print, time_limit=None, g
         stage_log = (lambda m: log(f"    {m}")) if verbose else (lambda m: None)
         try:
             with limits.time_limit(seconds, f"derivation of {source.name}", where=rel):
-                built = build(source, rel, log=stage_log, gates=gates)
+                built = build(source, rel, log=stage_log, gates=gates, note=log)
         except ShapeError:
             raise
         except RecursionError as exc:

@@ -2,15 +2,15 @@
 
 Derivation times are estimated from the last measured time of each shape (kept in the
 output folder's cache, never committed) or, for a shape never derived there, from
-:data:`DEFAULT_SECONDS`; the estimate left is rescaled by how the shapes done so far
-compared with their estimates.
+:data:`DEFAULT_SECONDS` before the first shape and from the median of the shapes done
+so far after it.
 """
 
 import time
 
 __all__ = ["DEFAULT_SECONDS", "Progress", "duration"]
 
-DEFAULT_SECONDS = 15.0
+DEFAULT_SECONDS = 25.0
 
 
 def duration(seconds):
@@ -48,14 +48,16 @@ class Progress:
         {shape name: estimated seconds} of the shapes to derive, in order.
     log : callable
         Where lines go (``print``).
+    known : iterable of str
+        The shapes whose estimate was measured in an earlier run.
     """
 
-    def __init__(self, estimates, log):
+    def __init__(self, estimates, log, known=()):
         self.estimates = dict(estimates)
+        self.known = set(known)       # names whose estimate was measured before
         self.log = log
         self.done = 0
-        self.spent = 0.0
-        self.estimated_done = 0.0
+        self.spent = []
         self.start = time.perf_counter()
 
     def total(self):
@@ -75,11 +77,10 @@ class Progress:
             How Φ is computed (the build's method line).
         """
         self.done += 1
-        self.spent += seconds
-        self.estimated_done += self.estimates.get(name, DEFAULT_SECONDS)
-        left = sum(list(self.estimates.values())[self.done:])
-        if self.estimated_done > 0:
-            left *= self.spent / self.estimated_done
+        self.spent.append(seconds)
+        typical = sorted(self.spent)[len(self.spent) // 2]     # the median so far
+        left = sum(v if n in self.known else typical
+                   for n, v in list(self.estimates.items())[self.done:])
         tail = f"; about {duration(left)} left" if self.done < len(self.estimates) else ""
         short = _first_clause(method)
         self.log(f"[{self.done}/{len(self.estimates)}] {name}: derived and checked in "
