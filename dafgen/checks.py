@@ -19,19 +19,40 @@ SPEED_LIMIT = 70.0
 
 
 class UnitsWarning(UserWarning):
-    """An input whose size suggests other units than the SI ones dafgen takes (a depth in
-    mm read as m, a speed in km/h read as m/s). The computation goes on with the value as
-    given; the message names the fix. The CLI prints it as one line."""
+    """An input whose size suggests other units than the SI ones dafgen takes.
+
+    A depth in mm read as m, a speed in km/h read as m/s: the computation goes on with the
+    value as given, and the one-line message names the fix. The CLI prints it as one line.
+    """
 
 
 def warn_implausible(name, value, limit, unit, fix, where="", stacklevel=3):
     """Warn once (:class:`UnitsWarning`) when any of ``value`` exceeds ``limit`` in size.
 
-    ``name`` the parameter as the user wrote it (``"depth"``, ``"--speed"``, ``"column
-    speed_limit"``); ``unit`` its SI unit (``"m"``); ``fix`` what to do if it was meant in
-    other units (``"depth is in metres: 20 mm is 0.02"``); ``where`` an optional file/row
-    prefix; ``stacklevel`` as in :func:`warnings.warn` (3: the caller of the function that
-    calls this one). Returns True if it warned. NaN entries are left to the finite checks.
+    NaN entries are left to the finite checks.
+
+    Parameters
+    ----------
+    name : str
+        The parameter as the user wrote it (``"depth"``, ``"--speed"``, ``"column
+        speed_limit"``).
+    value : array_like
+        The value(s), numeric.
+    limit : float
+        The largest plausible size of |value| in SI units.
+    unit : str
+        Its SI unit (``"m"``).
+    fix : str
+        What to do if it was meant in other units (``"depth is in metres: 20 mm is 0.02"``).
+    where : str
+        An optional file/row prefix of the message.
+    stacklevel : int
+        As in :func:`warnings.warn` (3: the caller of the function that calls this one).
+
+    Returns
+    -------
+    bool
+        True if it warned.
     """
     arr = np.abs(np.asarray(value, dtype=float))
     big = arr[np.isfinite(arr) & (arr > limit)]
@@ -107,6 +128,22 @@ def finite_array(name, value, ndim=None, dtype=float):
     and, when a real array is asked for (``dtype=float``), complex values with a non-zero
     imaginary part (it is never dropped silently; a complex array whose imaginary parts are
     all exactly 0 is read as real).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : array_like
+        The input.
+    ndim : int, optional
+        The required number of dimensions.
+    dtype : type
+        ``float`` (default) or ``complex``.
+
+    Returns
+    -------
+    ndarray
+        A new array of ``dtype``, every entry finite.
     """
     if value is None:
         raise ValueError(f"{name} is missing (None); it must be a finite number or an array "
@@ -161,16 +198,54 @@ def _short(value, n=60):
 
 
 def num(x):
-    """A plain Python number for messages (no ``np.float64(5.0)`` reprs)."""
+    """A plain Python number for messages (no ``np.float64(5.0)`` reprs).
+
+    Parameters
+    ----------
+    x : number
+        A Python or numpy scalar.
+
+    Returns
+    -------
+    number
+        ``x.item()`` for a numpy scalar, else ``x``.
+    """
     return x.item() if isinstance(x, np.generic) else x
 
 
 def check_shape(name, arr, shape, why):
+    """Refuse an array of the wrong shape (ValueError naming ``name``, the rule and the shape).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name.
+    arr : ndarray
+        The array.
+    shape : tuple
+        The required shape.
+    why : str
+        The rule, in words (e.g. "same size as M").
+    """
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape} ({why}); got {arr.shape}")
 
 
 def check_axle_positions(axle_positions, m):
+    """Validated axle positions l_i [m]: m finite values, l_1 = 0, non-decreasing.
+
+    Parameters
+    ----------
+    axle_positions : array_like
+        Distance [m] of each contact behind the first one.
+    m : int
+        The number of contacts.
+
+    Returns
+    -------
+    ndarray
+        (m,) float array.
+    """
     l_pos = finite_array("axle_positions", np.atleast_1d(axle_positions), ndim=1)
     if l_pos.shape != (m,):
         raise ValueError(
@@ -191,6 +266,20 @@ def check_axle_positions(axle_positions, m):
 
 
 def positive(name, value):
+    """``value`` as a finite array of values > 0 (ValueError naming ``name`` otherwise).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name (``"speed"``, ``"width"``).
+    value : array_like
+        The input (the rules of :func:`finite_array`).
+
+    Returns
+    -------
+    ndarray
+        Float array, every entry finite and > 0.
+    """
     arr = finite_array(name, value)
     if np.any(arr <= 0):
         raise ValueError(f"{name} must be > 0 (got min {arr.min().item()!r}); a pothole is "

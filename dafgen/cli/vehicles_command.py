@@ -25,7 +25,13 @@ __all__ = ["register", "vehicle_toml"]
 
 
 def register(subparsers):
-    """Add the ``vehicles`` subcommand."""
+    """Add the ``vehicles`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``dafgen`` parser's subparsers.
+    """
     p = subparsers.add_parser(
         "vehicles", help="list the built-in vehicles, or show one and write it as TOML",
         description=__doc__.split("\n\n")[1].replace("\n", " "))
@@ -45,7 +51,22 @@ def _matrix(rows):
 
 
 def vehicle_toml(vehicle, name, comments=()):
-    """The TOML text of a matrix vehicle file for ``vehicle`` (dafgen.vehicle.files)."""
+    """The TOML text of a matrix vehicle file for ``vehicle`` (:mod:`dafgen.vehicle.files`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        A vehicle with matrices (ValueError for one from modal data).
+    name : str
+        The file's ``name`` key.
+    comments : sequence of str
+        Comment lines written first.
+
+    Returns
+    -------
+    str
+        The file text; ``dafgen forces --vehicle FILE`` reads it back to the same matrices.
+    """
     mats = vehicle.matrices
     if mats is None:
         raise ValueError("this vehicle has no matrices (built from modal data): it cannot be "

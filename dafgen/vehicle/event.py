@@ -89,7 +89,19 @@ _NEED = ("phi", "phi_partial", "shape", "slope")
 
 
 def check_event_shape(shape):
-    """The shape module, if it has what the whole-event engine needs; ValueError if not."""
+    """The shape module, if it has what the whole-event engine needs; ValueError if not.
+
+    Parameters
+    ----------
+    shape : module or object
+        Needs callables ``phi``, ``phi_partial``, ``shape``, ``slope`` and attributes
+        ``BREAKPOINTS`` (increasing from 0.0 to 1.0) and ``END_LEVEL``.
+
+    Returns
+    -------
+    module or object
+        ``shape`` itself.
+    """
     missing = [a for a in _NEED if not callable(getattr(shape, a, None))]
     missing += [a for a in ("BREAKPOINTS", "END_LEVEL") if not hasattr(shape, a)]
     if missing:
@@ -105,7 +117,19 @@ def check_event_shape(shape):
 
 
 class Feature(NamedTuple):
-    """One road feature: r(x) = scale·r̃((x − x0)/width) for x in [x0, x0 + width]."""
+    """One road feature: r(x) = scale·r̃((x − x0)/width) for x in [x0, x0 + width].
+
+    Parameters
+    ----------
+    x0 : array_like
+        Start position [m] (≥ 0; time 0 is the first contact at x = 0), scalar or (N,).
+    scale : array_like
+        a [m]: the road is a·r̃ (a = −depth for a pothole of positive depth).
+    width : array_like
+        b [m] > 0.
+    shape : module
+        Shape module (phi, phi_partial, shape, slope, BREAKPOINTS, END_LEVEL).
+    """
 
     x0: np.ndarray
     """Start position [m] (≥ 0; time 0 is the first contact at x = 0)."""
@@ -118,7 +142,27 @@ class Feature(NamedTuple):
 
 
 class ModalTerms(NamedTuple):
-    """What the engine needs of a vehicle (per eigenvector k, contact i, output contact o)."""
+    """What the engine needs of a vehicle (per eigenvector k, contact i, output contact o).
+
+    Made by :meth:`dafgen.Vehicle.modal_terms`.
+
+    Parameters
+    ----------
+    lam : (p,) ndarray
+        λ_k [rad/s], one per eigenvector.
+    G : (m, p) ndarray
+        G of Eq. (27) [N/m per unit modal amplitude].
+    D : (p, m) ndarray
+        d1/λ + d2 (Section 4.3).
+    d2 : (p, m) ndarray
+        ψ*B2 (tire damping).
+    d1 : (p, m) ndarray
+        ψ*B1 (tire stiffness).
+    K_int, C_int : (m, m) ndarray
+        Tire stiffness [N/m] and damping [N·s/m].
+    l : (m,) ndarray
+        Axle positions l_i [m].
+    """
 
     lam: np.ndarray  # (p,) λ_k [rad/s]
     G: np.ndarray  # (m, p)  Eq. (27)
@@ -133,6 +177,20 @@ class ModalTerms(NamedTuple):
 class WholeEvent(ExtremesSearch):
     """Forces over the whole event for N flat cases (speed (N,), features of (N,) arrays).
 
+    The formulas and the conventions are in the module docstring: F [N] positive when the
+    tire unloads, t [s] from t = 0 when the first contact is at road position 0.
+
+    Parameters
+    ----------
+    terms : ModalTerms
+        The vehicle's modal terms.
+    features : sequence of Feature
+        The road features (their x0, scale, width broadcast to (N,)).
+    speed : (N,) array_like
+        Speed v [m/s] > 0 per case.
+
+    Notes
+    -----
     ``force(t)``: t (N, T) from time 0 → (N, T, m). ``extremes()``: a dict of arrays (N, m)
     (see :meth:`extremes`).
     """
@@ -426,7 +484,18 @@ class WholeEvent(ExtremesSearch):
 
     # ------------------------------------------------------------------ public pieces
     def force(self, t):
-        """F [N] at times t (N, T) ≥ 0 from time 0; (N, T, m). At a jump: the right limit."""
+        """F [N] at times t (N, T) ≥ 0 from time 0. At a jump: the right limit.
+
+        Parameters
+        ----------
+        t : (N, T) ndarray
+            Times [s] per case (row).
+
+        Returns
+        -------
+        (N, T, m) ndarray
+            F per case, time and contact.
+        """
         N, nt = t.shape
         c = np.repeat(np.arange(N), nt)
         tf = t.reshape(-1)
@@ -434,8 +503,20 @@ class WholeEvent(ExtremesSearch):
         return F.reshape(N, nt, -1)
 
     def force_at(self, c, t):
-        """F [N] (S, m) at samples: case index ``c`` (S,) [int] and time ``t`` (S,) [s] ≥ 0
-        from time 0 (any cases, any order). At a jump: the right limit."""
+        """F [N] at samples of any cases, in any order. At a jump: the right limit.
+
+        Parameters
+        ----------
+        c : (S,) array_like of int
+            Case index of every sample.
+        t : (S,) array_like
+            Time [s] ≥ 0 from time 0 of every sample.
+
+        Returns
+        -------
+        (S, m) ndarray
+            F per sample and contact.
+        """
         c = np.asarray(c, dtype=int).reshape(-1)
         t = np.asarray(t, dtype=float).reshape(-1)
         return self._evaluate(c, t, t)
@@ -457,11 +538,25 @@ class WholeEvent(ExtremesSearch):
         return np.max(np.stack(ends), axis=0)
 
     def after_terms(self, cases=None, t_start=None):
-        """Harmonic form from ``t_start`` (default T_end) while no contact is on a feature:
+        """Harmonic form from ``t_start`` (default T_end) while no contact is on a feature.
+
         F(t_start + τ) = Re Σ_k c[o, k] e^{λ_k τ} + offset[o]. Only pairs already past their
         feature at t_start contribute (the others are still before it).
 
-        Returns (c (n, m, p) complex, offset (n, m)) [N] for the rows ``cases``.
+        Parameters
+        ----------
+        cases : (n,) ndarray of int, optional
+            The cases (default all N).
+        t_start : (n,) ndarray, optional
+            Start time [s] per case (default T_end).
+
+        Returns
+        -------
+        c : (n, m, p) ndarray
+            Complex amplitudes [N] per case, output contact and eigenvector.
+        offset : (n, m) ndarray
+            The constant part [N] (the static force change at the road's level after the
+            features).
         """
         T = self.terms
         cases = np.arange(self.N) if cases is None else cases

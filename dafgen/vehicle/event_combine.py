@@ -114,13 +114,25 @@ def _combine_event_parallel(res, workers):
 
 
 def combine_event(w):
-    """The whole-event extremes of an engine ``w`` (WholeEvent or ProfileEvent): the window
-    [0, T_end] from ``w.extremes()``, then the after-T_end harmonics, a dict of (N, m) arrays
-    (max/min [N] with _t [s from t = 0], _on, _after; passage_max/min with _t).
+    """The whole-event extremes of an engine: the window [0, T_end], then the harmonics after.
 
-    After T_end, |F − offset| ≤ Σ|c| (Re λ ≤ 0, τ ≥ 0): rows where offset ± Σ|c| cannot beat
-    the window's extreme keep it without a search; the others are searched with the window's
-    extremes as floors (only a better value must be exact)."""
+    The window's extremes come from ``w.extremes()``. After T_end, |F − offset| ≤ Σ|c|
+    (Re λ ≤ 0, τ ≥ 0): rows where offset ± Σ|c| cannot beat the window's extreme keep it
+    without a search; the others are searched with the window's extremes as floors (only a
+    better value must be exact).
+
+    Parameters
+    ----------
+    w : WholeEvent or ProfileEvent
+        The engine (``extremes``, ``after_terms``, ``end_time``, ``terms``).
+
+    Returns
+    -------
+    dict
+        (N, m) arrays: ``max``/``min`` [N] with ``_t`` [s from t = 0], ``_on`` (lowest
+        contact on a feature, −1 none), ``_after`` (bool); ``passage_max``/``passage_min``
+        with ``_t``.
+    """
     ext = w.extremes()  # (undamped modes: stretches between contacts are finite)
     c, off = w.after_terms()
     N, m, p = c.shape

@@ -221,7 +221,18 @@ def _second_derivative(mod, s, lo, hi):
 
 
 def shape_name(mod):
-    """The name a message gives a shape module: its NAME, else its __name__, else repr."""
+    """The name a message gives a shape module: its NAME, else its __name__, else repr.
+
+    Parameters
+    ----------
+    mod : module or object
+        A shape module.
+
+    Returns
+    -------
+    str
+        The name.
+    """
     name = getattr(mod, "NAME", None) or getattr(mod, "__name__", None)
     return str(name) if name else repr(mod)
 

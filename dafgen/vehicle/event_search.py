@@ -20,8 +20,21 @@ _ROOT_STEPS = 40
 
 
 def empty_extremes(N, m):
-    """The dict of extremes that the engines fill ((N, m) arrays): window_max/min and
-    passage_max/min at ∓inf with their times _t (0) and window_max_on/min_on (−1)."""
+    """The dict of extremes that the engines fill ((N, m) arrays).
+
+    Parameters
+    ----------
+    N : int
+        Number of cases.
+    m : int
+        Number of contacts.
+
+    Returns
+    -------
+    dict
+        window_max/min and passage_max/min at ∓inf with their times ``_t`` (0) and
+        window_max_on/min_on (−1).
+    """
     out = {}
     for k in ("window_max", "window_min", "passage_max", "passage_min"):
         out[k] = np.full((N, m), -np.inf if k.endswith("max") else np.inf)
@@ -33,9 +46,12 @@ def empty_extremes(N, m):
 
 
 class ExtremesSearch:
-    """Signed extremes of the whole-event force (a mixin of WholeEvent: it needs
-    ``terms``, ``v``, ``N``, ``features``, ``_linear``, ``_evaluate``, ``event_times`` and
-    ``after_terms``)."""
+    """Signed extremes of the whole-event force (a mixin of :class:`WholeEvent`).
+
+    It needs ``terms``, ``v``, ``N``, ``features``, ``_linear``, ``_evaluate``,
+    ``event_times`` and ``after_terms`` of the class it is mixed into; it has no
+    constructor of its own.
+    """
 
     # ------------------------------------------------------------------ extremes
     def extremes(self, chunk_samples=400_000):

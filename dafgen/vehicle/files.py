@@ -48,7 +48,10 @@ __all__ = ["ALIASES", "BUILTINS", "ROAD_VEHICLES", "VehicleFileError", "builtin_
 
 
 class VehicleFileError(ValueError):
-    """A vehicle name or file that cannot be used; the message names file, key and rule."""
+    """A vehicle name or file that cannot be used; the message names file, key and rule.
+
+    A ValueError subclass: the CLI prints it as one line with exit status 2.
+    """
 
 
 def _families():
@@ -103,10 +106,25 @@ _COMMON_KEYS = {"name": "string", "description": "string", "repeat_rtol": "numbe
 
 
 def load_vehicle(spec):
-    """A :class:`dafgen.Vehicle` from a built-in name or a TOML file path (str or Path).
+    """A :class:`dafgen.Vehicle` from a built-in name or a TOML file path.
 
-    Returns (vehicle, label). Raises :class:`VehicleFileError` for an unknown name, a missing
-    or invalid file; the message says which key broke which rule.
+    Parameters
+    ----------
+    spec : str or Path
+        A name in :data:`BUILTINS` (aliases included) or the path of a TOML vehicle file.
+
+    Returns
+    -------
+    vehicle : Vehicle
+        The vehicle.
+    label : str
+        How to name it in output (``"car (built-in)"``, the file's ``name`` or file name).
+
+    Raises
+    ------
+    VehicleFileError
+        For an unknown name, a missing or invalid file; the message says which key broke
+        which rule.
     """
     spec = str(spec)
     families = _families()
@@ -132,7 +150,20 @@ def load_vehicle(spec):
 
 
 def load_vehicle_file(path):
-    """Read and validate a TOML vehicle file; returns (vehicle, label)."""
+    """Read and validate a TOML vehicle file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (the forms in the module docstring).
+
+    Returns
+    -------
+    vehicle : Vehicle
+        The vehicle.
+    label : str
+        Its ``name`` key, else the file name.
+    """
     path = Path(path)
     try:
         with path.open("rb") as f:

@@ -39,7 +39,20 @@ def rows_matmul(A, B):
     kernel's rounding depends on where the row falls in its tiles, so the last bits of a
     case would depend on the batch it is computed in), no threads are started (one large
     OpenBLAS call of this shape cost 72 ms against 3.5 ms for (160000, 8) @ (8, 2) with two
-    loaded cores), and it is as fast as blocked BLAS calls for these skinny shapes."""
+    loaded cores), and it is as fast as blocked BLAS calls for these skinny shapes.
+
+    Parameters
+    ----------
+    A : (n, k) array_like
+        The tall factor.
+    B : (k, m) or (k,) array_like
+        The small factor.
+
+    Returns
+    -------
+    (n, m) or (n,) ndarray
+        The product.
+    """
     A = np.asarray(A)
     B = np.asarray(B)
     return np.einsum("nk,k...->n...", A, B)
@@ -53,19 +66,36 @@ _DROP = 1e-3
 
 def signed_extremes(c, lam, offset=None, tau_max=None, chunk=2048, floor_hi=None,
                     floor_lo=None):
-    """sup and inf over 0 ≤ τ ≤ tau_max of F(τ) = offset + Re Σ_j c_j e^{λ_j τ}, per row of
-    c (N, p). ``tau_max`` (N,) [s] defaults to inf; the end τ = tau_max counts (its value is
-    the left limit there).
+    """sup and inf over 0 ≤ τ ≤ tau_max of F(τ) = offset + Re Σ_j c_j e^{λ_j τ}, per row of c.
 
-    ``floor_hi``, ``floor_lo`` (N,) [N], optional: values the caller already holds for these
-    extremes (e.g. from another stretch of the same force). The search then only has to be
-    exact where the sup exceeds floor_hi (the inf is below floor_lo): it stops as soon as
-    the envelope bound proves that nothing beyond the floors is left. Every returned value
-    is a value of F at the returned time (never beyond the true sup/inf), and it IS the sup
-    (inf) wherever that exceeds floor_hi (is below floor_lo); elsewhere it may fall short of
-    it, so the caller must take the better of it and its floor.
+    The end τ = tau_max counts (its value is the left limit there). With ``floor_hi`` /
+    ``floor_lo`` the search only has to be exact where the sup exceeds floor_hi (the inf is
+    below floor_lo): it stops as soon as the envelope bound proves that nothing beyond the
+    floors is left. Every returned value is a value of F at the returned time (never beyond
+    the true sup/inf), and it IS the sup (inf) wherever that exceeds floor_hi (is below
+    floor_lo); elsewhere it may fall short of it, so the caller must take the better of it
+    and its floor.
 
-    Returns (fmax, tmax, fmin, tmin): values [N] and times τ [s] (inf for the limit).
+    Parameters
+    ----------
+    c : (N, p) array_like
+        Complex amplitudes [N] per row and harmonic.
+    lam : (p,) array_like
+        λ_j [rad/s], Re λ ≤ 0 (undamped ones need a finite ``tau_max``).
+    offset : (N,) array_like, optional
+        Constant part [N] (default 0).
+    tau_max : (N,) array_like, optional
+        End of the stretch [s] (default inf).
+    chunk : int
+        Rows per block.
+    floor_hi, floor_lo : (N,) array_like, optional
+        Values [N] the caller already holds for these extremes (e.g. from another stretch of
+        the same force).
+
+    Returns
+    -------
+    fmax, tmax, fmin, tmin : (N,) ndarray
+        Values [N] and times τ [s] from the stretch's start (inf for a limit).
     """
     c = np.asarray(c, dtype=complex)
     lam = np.asarray(lam, dtype=complex)

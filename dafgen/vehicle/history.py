@@ -53,8 +53,22 @@ class ForceHistory(NamedTuple):
 
 
 def default_end_time(res, k):
-    """T_p + min(30 s, 4/(slowest decay rate)) for flat case ``k`` of ``res`` [s] (the
-    slowest mode has decayed to e⁻⁴ ≈ 2 %); ValueError with an undamped mode."""
+    """The default end of a history: T_p + min(30 s, 4/(slowest decay rate)).
+
+    After it the slowest mode has decayed to e⁻⁴ ≈ 2 %; ValueError with an undamped mode.
+
+    Parameters
+    ----------
+    res : PotholeResponse or RoadResponse
+        The response.
+    k : int
+        Flat case index.
+
+    Returns
+    -------
+    float
+        The time [s] from t = 0.
+    """
     slowest = float(np.min(-np.asarray(res.eigenvalues).real))
     if not slowest > 0:
         raise ValueError("history: the vehicle has an undamped mode (Re λ = 0), so the force "

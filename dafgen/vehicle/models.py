@@ -79,6 +79,13 @@ def sdof(f0, zeta, k, **kwargs):
         modes; ζ = 1 exactly is defective (critically damped) and raises ValueError.
     k : float
         Spring (tire) stiffness [N/m]. The contact is at the mass: K_int = k, C_int = c.
+    **kwargs
+        :class:`dafgen.Vehicle` options (``static_load``, ``repeat_rtol``, …).
+
+    Returns
+    -------
+    Vehicle
+        1 contact, 1 mode (2 real modes if ζ > 1).
     """
     _check("f0", f0, "frequency")
     _check("k", k, "stiffness")
@@ -111,6 +118,28 @@ def quarter_car(m1=3.6e4, m2=2.0e3, k1=4.0e6, k2=1.2e7, c1=8.0e4, c2=4.0e4, whee
     suspension k1, c1, tire 2 k2, 2 c2 or k2, c2) gives 1.45 Hz for body bounce. (Equivalent
     eigenvalues come from half the body, m1/2, on one wheel station; the forces here are
     those of the whole axle, K_int = 2 k2, as in Section 2.)
+
+    This is the paper's vehicle, a 36 t body on one axle (392 kN static load), kept as the
+    built-in ``paper-quarter-car`` (alias ``quarter-car``); for a road vehicle of today's
+    traffic see :func:`car`, :func:`bus`, :func:`truck`.
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Sprung mass [kg] the axle carries; unsprung mass per wheel [kg].
+    k1, c1 : float
+        Suspension stiffness [N/m] and damping [N·s/m] per wheel.
+    k2, c2 : float
+        Tire stiffness [N/m] and damping [N·s/m] per wheel.
+    wheels : float
+        Wheels on the axle (2).
+    **kwargs
+        :class:`dafgen.Vehicle` options (``static_load``, ``repeat_rtol``, …).
+
+    Returns
+    -------
+    Vehicle
+        1 contact, 2 modes.
     """
     for name, val, kind in (("m1", m1, "mass"), ("m2", m2, "mass"), ("k1", k1, "stiffness"),
                             ("k2", k2, "stiffness"), ("c1", c1, "damping"),
@@ -133,15 +162,35 @@ def half_car(m_body=10500.0, I_pitch=50000.0, m_axle=(900.0, 900.0), k_s=(6e6, 6
     pothole first: axle_positions = [0, a_front + a_rear] [m]. The body points above the
     axles move z_b + a_front θ and z_b − a_rear θ.
 
-    Parameters (defaults: the 2-axle truck of the VBI-2D toolbox, D. Cantero,
+    The defaults are the 2-axle truck of the VBI-2D toolbox, D. Cantero,
     github.com/DanielCanteroNTNU/VBI-2D, file E01_Example.m, 'Vehicle_2': body 10 500 kg,
     pitch inertia 50 000 kg·m², per axle suspension k_s = 6e6 N/m and c_s = 1e4 N·s/m,
     axle mass 900 kg, tire k_t = 1.75e6 N/m with no tire damping, axles ±2.5 m from the
-    centre of gravity; that file cites no source for them):
+    centre of gravity; that file cites no source for them (and its 0.2 % body damping is no
+    real suspension's: a reference model; :func:`car`, :func:`bus`, :func:`truck` are
+    realistic half-cars).
 
-    m_body [kg], I_pitch [kg·m²], m_axle (front, rear) [kg], k_s, c_s (front, rear)
-    suspension [N/m, N·s/m], k_t, c_t (front, rear) tire [N/m, N·s/m], a_front, a_rear
-    distances of the axles from the centre of gravity [m].
+    Parameters
+    ----------
+    m_body : float
+        Body (sprung) mass [kg].
+    I_pitch : float
+        Body pitch inertia [kg·m²].
+    m_axle : (float, float)
+        Axle (unsprung) masses, front and rear [kg].
+    k_s, c_s : (float, float)
+        Suspension stiffness [N/m] and damping [N·s/m] per axle, front and rear.
+    k_t, c_t : (float, float)
+        Tire stiffness [N/m] and damping [N·s/m] per axle, front and rear.
+    a_front, a_rear : float
+        Distances of the front and rear axle from the centre of gravity [m].
+    **kwargs
+        :class:`dafgen.Vehicle` options (``static_load``, ``repeat_rtol``, …).
+
+    Returns
+    -------
+    Vehicle
+        2 contacts (front, rear), 4 modes.
     """
     for name, val, kind in (("m_body", m_body, "mass"), ("I_pitch", I_pitch, "inertia"),
                             ("m_axle", m_axle, "mass"), ("k_s", k_s, "stiffness"),
@@ -175,8 +224,19 @@ def golden_car(m_s=1.0, **kwargs):
     World Bank Technical Paper 46 (1986), and ASTM E1926: k_t/m_s = 653 s⁻²,
     k_s/m_s = 63.3 s⁻², c_s/m_s = 6.0 s⁻¹, m_u/m_s = 0.15, no tire damping.
 
-    ``m_s`` is the sprung mass [kg] (default 1 kg, so forces are per kg of sprung mass).
     Coordinates z = [sprung z_s, unsprung z_u] [m]; the contact is the unsprung mass.
+
+    Parameters
+    ----------
+    m_s : float
+        The sprung mass [kg] (default 1 kg, so forces are per kg of sprung mass).
+    **kwargs
+        :class:`dafgen.Vehicle` options.
+
+    Returns
+    -------
+    Vehicle
+        1 contact, 2 modes.
     """
     _check("m_s", m_s, "mass")
     M = np.diag([m_s, 0.15 * m_s])

@@ -25,9 +25,22 @@ _BLOCK = 131072  # harmonics per block in harmonic_peak (temporaries stay in L2 
 def harmonic_peak(c, lam):
     """max_{t ≥ 0} |Re{c e^{λt}}| in closed form, and the time where it occurs.
 
-    ``c`` [N] and ``lam`` [rad/s] broadcast; Re λ < 0. Returns (peak [N], t_peak [s]).
     When ``lam`` is one value per mode along the last axis of ``c`` (the vehicle case) the
     per-mode constants are computed once and ``c`` is processed in cache-sized blocks.
+
+    Parameters
+    ----------
+    c : array_like
+        Complex amplitudes [N].
+    lam : array_like
+        λ [rad/s], Re λ < 0 (broadcast against ``c``).
+
+    Returns
+    -------
+    peak : ndarray
+        The peak [N], shape broadcast(c, lam).
+    t_peak : ndarray
+        Its time [s] from t = 0 of the harmonic.
     """
     c = np.asarray(c, dtype=complex)
     lam = np.asarray(lam, dtype=complex)
@@ -249,12 +262,29 @@ def _signed_extremes_any(c, lam, offset=None, floor_hi=None, floor_lo=None):
 
 
 def total_peak(c, lam, chunk=None):
-    """max_{t ≥ 0} |Re Σ_j c_j e^{λ_j t}| per row of ``c`` (N, p); returns (value, time).
+    """max_{t ≥ 0} |Re Σ_j c_j e^{λ_j t}| per row of ``c``, and its time.
 
-    The larger of the signed extremes of :func:`dafgen.vehicle.harmonics.signed_extremes`. A vehicle
-    with undamped modes only (Re λ = 0) gets the sum bound Σ|c_j| with time inf, one with
-    undamped and damped modes the larger of the searched early extreme and the undamped
-    sum bound (see _signed_extremes_any); one undamped mode alone: its amplitude, attained.
+    The larger of the signed extremes of :func:`dafgen.vehicle.harmonics.signed_extremes`.
+    A vehicle with undamped modes only (Re λ = 0) gets the sum bound Σ|c_j| with time inf,
+    one with undamped and damped modes the larger of the searched early extreme and the
+    undamped sum bound (see _signed_extremes_any); one undamped mode alone: its amplitude,
+    attained.
+
+    Parameters
+    ----------
+    c : (N, p) array_like
+        Complex amplitudes [N].
+    lam : (p,) array_like
+        λ_j [rad/s], Re λ ≤ 0.
+    chunk : None
+        Unused (kept for compatibility).
+
+    Returns
+    -------
+    value : (N,) ndarray
+        The peak [N].
+    time : (N,) ndarray
+        Its time [s] (inf for the undamped sum bound).
     """
     del chunk
     fmax, tmax, fmin, tmin = _signed_extremes_any(np.asarray(c, dtype=complex), lam)

@@ -55,7 +55,20 @@ __all__ = ["PotholeResponse", "harmonic_peak", "resolve_shape", "total_peak", "s
 
 
 def resolve_shape(shape, need=("phi",)):
-    """A DAF module from a library name (``dafgen.daf``) or an object with the attributes."""
+    """A DAF module from a library name (``dafgen.daf``) or an object with the attributes.
+
+    Parameters
+    ----------
+    shape : str or module
+        A library shape name or a module/object.
+    need : tuple of str
+        Callables the object must have (default ``("phi",)``).
+
+    Returns
+    -------
+    module
+        The shape module.
+    """
     if isinstance(shape, str):
         from dafgen.library import daf
 

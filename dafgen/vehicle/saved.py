@@ -17,7 +17,18 @@ __all__ = ["load_vehicle_state", "save_vehicle", "vehicle_state"]
 
 
 def vehicle_state(self):
-    """The dict that :func:`save_vehicle` writes (format "dafgen.Vehicle/1")."""
+    """The dict that :func:`save_vehicle` writes (format "dafgen.Vehicle/1").
+
+    Parameters
+    ----------
+    self : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    dict
+        JSON-ready state: axle positions, modal data, static load, matrices if any.
+    """
     d = dict(
         format="dafgen.Vehicle/1",
         axle_positions=self._l.tolist(),
@@ -41,10 +52,17 @@ def vehicle_state(self):
 
 
 def save_vehicle(self, path):
-    """Write the vehicle to ``path``: ``.json`` (text) or ``.npz`` (binary).
+    """Write a vehicle to ``path``: ``.json`` (text) or ``.npz`` (binary).
 
     Both keep the matrices (if any) and the modal data exactly, so a loaded vehicle gives
     bit-identical forces without re-solving the eigenproblem.
+
+    Parameters
+    ----------
+    self : Vehicle
+        The vehicle.
+    path : str or Path
+        The file; its suffix chooses the format (ValueError for another).
     """
     path = Path(path)
     state = vehicle_state(self)
@@ -57,7 +75,20 @@ def save_vehicle(self, path):
 
 
 def load_vehicle_state(cls, path):
-    """Read a vehicle written by :meth:`save` (.json or .npz)."""
+    """Read a vehicle written by :func:`save_vehicle` (.json or .npz).
+
+    Parameters
+    ----------
+    cls : type
+        :class:`dafgen.Vehicle` (or a subclass).
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Vehicle
+        The vehicle, with the saved matrices and modal data.
+    """
     path = Path(path)
     if path.suffix == ".json":
         state = json.loads(path.read_text())

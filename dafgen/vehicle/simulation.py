@@ -31,7 +31,22 @@ _EDGE = 1e-15  # keep ξ strictly inside [0, 1] on a segment that is on the poth
 
 
 class Simulation(NamedTuple):
-    """Result of :func:`simulate`."""
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    t : (N,) ndarray
+        Times [s] measured from T_p (when the last contact leaves the pothole).
+    force : (N, m) ndarray
+        Dynamic contact forces F_c [N] of Eq. (2) at ``t``; positive unloading.
+    passage_time : float
+        T_p = (b + l_m)/v [s].
+    event_t : (K,) ndarray
+        Times [s] measured from the first contact's entry (t = 0).
+    event_force : (K, m) ndarray
+        F_c [N] of Eq. (2) at ``event_t`` over the whole event; at an event time where F
+        jumps, the right-hand limit.
+    """
 
     t: np.ndarray
     """Times [s] measured from T_p (when the last contact leaves the pothole), shape (N,)."""

@@ -271,55 +271,11 @@ class Vehicle:
         G_j = (K_int + λ_j C_int) φ^c_j (Eq. 27). Such a vehicle has no matrices, so
         :func:`dafgen.simulate` cannot run on it.
         """
-        lam = finite_array("eigenvalues", np.atleast_1d(eigenvalues), ndim=1, dtype=complex)
-        p = lam.size
-        Q = finite_array("modal_scale", np.atleast_1d(modal_scale), ndim=1, dtype=complex)
-        phic = finite_array("contact_shapes", contact_shapes, dtype=complex)
-        if phic.ndim == 1:
-            phic = phic[None, :]
-        m = phic.shape[0]
-        check_shape("contact_shapes", phic, (m, p), "m contacts × p modes")
-        check_shape("modal_scale", Q, (p,), "one per mode")
-        K_int = finite_array("K_int", np.atleast_2d(K_int), ndim=2)
-        C_int = finite_array("C_int", np.atleast_2d(C_int), ndim=2)
-        check_shape("K_int", K_int, (m, m), "m × m")
-        check_shape("C_int", C_int, (m, m), "m × m")
-        l_pos = check_axle_positions(axle_positions, m)
-        if np.any(lam.real >= 0):
-            raise ValueError("every eigenvalue must have Re λ < 0 (a decaying mode); got "
-                             f"{lam[lam.real >= 0].tolist()}")
-        if np.any(lam.imag < 0):
-            raise ValueError("give each complex pair by its member with Im λ > 0")
-        order = mode_order(lam)
-        lam, phic, Q = lam[order], phic[:, order], Q[order]
-        groups = group_equal(lam, repeat_rtol)
-        perm = np.concatenate(groups)
-        lam, phic, Q = lam[perm], phic[:, perm], Q[perm]
-        lam_vec = lam.copy()
-        start = 0
-        for g in groups:
-            lam_vec[start:start + len(g)] = lam[start:start + len(g)].mean()
-            start += len(g)
-        s = np.where(lam_vec.imag == 0, 1.0, 2.0)
-        G = np.einsum("kab,bk->ak", K_int[None] + lam_vec[:, None, None] * C_int[None], phic)
-        Dvec = (s * Q)[:, None] * np.einsum(
-            "bk,kbi->ki", phic, K_int[None] / lam_vec[:, None, None] + C_int[None])
-        D2 = (s * Q)[:, None] * np.einsum("bk,bi->ki", phic, C_int)
-        obj = cls.__new__(cls)
-        obj._matrices = None
-        obj._K_int, obj._C_int = K_int, C_int
-        obj._K = obj._C = obj._A = None
-        obj._phi_state = obj._psi_state = None
-        obj._l = l_pos
-        obj._repeat_rtol = float(repeat_rtol)
-        obj._max_condition = np.inf
-        obj._set_modal(lam_vec, G, Dvec, [len(g) for g in groups], D2=D2)
-        if isinstance(static_load, str):
-            raise ValueError("static_load: a vehicle from modal data has no matrices to apply "
-                             "gravity to; give the static wheel loads [N] per contact")
-        obj._static = _static_load(static_load, None, STANDARD_GRAVITY, m, None, None, None,
-                                   None, None, None)
-        return obj
+        from dafgen.vehicle.modal import from_modal_data
+
+        return from_modal_data(cls, eigenvalues, contact_shapes, modal_scale, K_int, C_int,
+                               axle_positions, static_load=static_load,
+                               repeat_rtol=repeat_rtol)
 
     # ------------------------------------------------------------------ inspection
     @property
@@ -393,23 +349,9 @@ class Vehicle:
         return self._undamped_hz.copy()
 
     def _track_to_undamped(self):
-        if self._matrices is None:
-            return np.abs(self._lam) / _TWO_PI
-        from scipy.optimize import linear_sum_assignment
+        from dafgen.vehicle.modal import track_to_undamped
 
-        n = self.n_dof
-        Minv = np.linalg.inv(self._matrices["M"])
-        top = np.hstack([np.zeros((n, n)), np.eye(n)])
-        MK, MC = -Minv @ self._K, -Minv @ self._C
-        cur = np.linalg.eigvals(self._A)
-        # start: assign each mode to a full-spectrum eigenvalue
-        _, start = linear_sum_assignment(np.abs(self._lam[:, None] - cur[None, :]))
-        track = cur.copy()
-        for s in np.linspace(1.0, 0.0, 401)[1:]:
-            new = np.linalg.eigvals(np.vstack([top, np.hstack([MK, s * MC])]))
-            _, col = linear_sum_assignment(np.abs(track[:, None] - new[None, :]))
-            track = new[col]
-        return np.abs(track[start]) / _TWO_PI
+        return track_to_undamped(self._lam, self._matrices, self._K, self._C, self._A)
 
     @property
     def state_matrix(self):
@@ -470,14 +412,36 @@ class Vehicle:
         return self._Dvec.copy()
 
     def D(self, speed):
-        """D_k(v) of Eq. (25) per eigenvector, shape speed.shape + (n_vectors,). speed [m/s]."""
+        """D_k(v) of Eq. (25) per eigenvector.
+
+        Parameters
+        ----------
+        speed : array_like
+            v [m/s] > 0, any shape.
+
+        Returns
+        -------
+        ndarray
+            Complex, shape speed.shape + (n_vectors,).
+        """
         v = positive("speed", speed)
         lag = (self._l[-1] - self._l) / v[..., None, None]  # (..., 1, m)
         E = np.exp(self._lam_vec[:, None] * lag)  # (..., n_vec, m)
         return np.sum(self._Dvec * E, axis=-1)
 
     def GD(self, speed):
-        """Σ_group G_ik D_k(v) per mode, shape speed.shape + (m, n_modes) [N/m]."""
+        """Σ_group G_ik D_k(v) per mode [N/m].
+
+        Parameters
+        ----------
+        speed : array_like
+            v [m/s] > 0, any shape.
+
+        Returns
+        -------
+        ndarray
+            Complex, shape speed.shape + (m, n_modes).
+        """
         v = positive("speed", speed)
         lag = (self._l[-1] - self._l) / v[..., None, None]
         E = np.exp(self._lam[:, None] * lag)  # (..., n_modes, m)
@@ -535,14 +499,29 @@ class Vehicle:
     def traverse(self, road_or_profile, speed, footprint=None, workers=None):
         """Whole-event tire forces over a :class:`dafgen.Road` or :class:`dafgen.Profile`.
 
-        Calls :func:`dafgen.road.road.traverse`; the result (a ``RoadResponse``) has the
-        attributes of :meth:`pothole`'s result, batch shape = ``speed.shape`` [m/s].
-        F is the paper's Eq. (2) dynamic contact force, positive when the tire unloads
-        (wheel load = static_load − F). Time origin: t = 0 when the first contact is at road
-        position 0 (a Profile alone: its first sample; with ``footprint`` L [m] > 0, when
-        the front edge of the first contact patch is there); the after-passage harmonics
-        are timed from ``passage_time`` (the last contact leaves the last feature).
-        ``workers``: processes for the search of many speeds (see :func:`traverse`).
+        Calls :func:`dafgen.road.road.traverse`. F is the paper's Eq. (2) dynamic contact force,
+        positive when the tire unloads (wheel load = static_load − F). Time origin: t = 0 when
+        the first contact is at road position 0 (a Profile alone: its first sample; with
+        ``footprint`` L [m] > 0, when the front edge of the first contact patch is there); the
+        after-passage harmonics are timed from ``passage_time`` (the last contact leaves the last
+        feature).
+
+        Parameters
+        ----------
+        road_or_profile : Road or Profile
+            The road.
+        speed : array_like
+            v [m/s] > 0, any shape: the batch shape of the result.
+        footprint : float, optional
+            Tire contact length L [m] > 0 (moving average of the road over L).
+        workers : int, optional
+            Processes for the search of many speeds (see :func:`dafgen.road.road.traverse`).
+
+        Returns
+        -------
+        RoadResponse
+            The attributes of :meth:`pothole`'s result with batch shape = ``speed.shape``:
+            ``force(t)`` is speed.shape + t.shape + (m,), ``event_peak`` speed.shape + (m,).
         """
         from dafgen.road.road import traverse
 
