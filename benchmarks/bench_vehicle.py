@@ -15,7 +15,8 @@ b ∈ [0.05, 3] m × speeds v ∈ [2, 40] m/s:
    processes (wall time), against whole-event time integration of the same
    sample (``dafgen.simulate`` with ``t_event``, DOP853 rtol 1e-12, passage + 1 s), and the
    agreement of ``force(t)`` with it; and the same sub-grid with ``phi_partial`` at every
-   sample (the march of Φ switched off), as a baseline in the same process.
+   sample (the march of Φ switched off), as a baseline in the same process, and with the
+   non-finite Φ guard (issue 20) switched off, the guard's own cost.
 
 Also prints the grid time relative to one complex ``np.exp`` over the same number of
 (point, mode) values, as a machine-independent yardstick.
@@ -170,6 +171,16 @@ def main(argv=None):
     print(f"  with phi_partial at every sample : {t_off / (ne * ne) * 1e6:8.1f} us per case, "
           f"{t_off / t_event:.2f} x the marched search; results equal to "
           f"{np.max(np.abs(ep0 - ep) / np.max(np.abs(ep0))):.1e}")
+    # the non-finite Φ guard (issue 20) switched off on the same sub-grid: its own cost
+    t0 = time.perf_counter()
+    ev1 = veh.pothole(shape, depth, ew, es)
+    w1 = ev1._whole()
+    w1._check_phi = lambda *a: None  # (this instance only)
+    ep1 = ev1.event_peak
+    t_noguard = time.perf_counter() - t0
+    print(f"  without the non-finite Φ guard   : {t_noguard / (ne * ne) * 1e6:8.1f} us per case; "
+          f"the guarded search takes {t_event / t_noguard:.3f} x that; results equal to "
+          f"{np.max(np.abs(ep1 - ep) / np.max(np.abs(ep))):.1e}")
 
 
 if __name__ == "__main__":
