@@ -204,6 +204,21 @@ def test_gauss_legendre_rule_matches_mpmath_and_integrates_exactly(n, dps):
         assert abs(sum(w * x ** (2 * n - 2) for x, w in zip(nodes, weights)) - exact) < tol
 
 
+def test_fast_reference_gives_the_same_doubles_quick():
+    """FastReference against partial.Reference on a few stress pairs of two shapes (the
+    whole comparison, with the gates, is the slow test below)."""
+    for name, breaks in (("poly2", (0.0, 1.0)), ("triangle", (0.0, 0.5, 1.0))):
+        source = read_shape(ROOT / "shapes" / f"{name}.py")
+        pieces = list(validate(source.expr, str(source.path)).pieces)
+        old = partial.Reference(pieces, (False, False))
+        new = FastReference(pieces, (False, False))
+        for g, s in partial.check_points(breaks)[3::37]:
+            (a, ka), (b, kb) = old(g, s), new(g, s)
+            assert a == b, (name, g, s)
+            assert kb == pytest.approx(ka, rel=1e-12)
+
+
+@pytest.mark.slow
 def test_fast_reference_and_gate_equal_the_generators_own():
     """FastReference gives the same doubles as partial.Reference, and partial_gate the
     same worst error as partial.self_check (on a subset of the stress pairs, for time)."""
