@@ -399,7 +399,7 @@ def csv_units_header(columns, what):
     Returns
     -------
     str
-        The lines, each ending in ``\n``.
+        The lines, each ending in a newline.
     """
     from dafgen.screening.survey import column_unit
 
