@@ -64,10 +64,14 @@ def warn_implausible(name, value, limit, unit, fix, where="", stacklevel=3):
     return True
 
 
-def _largest(value):
-    """max |value| over the finite entries, 0 if none or not numeric (left to the checks)."""
+def _largest(value, signed=False):
+    """max |value| (``signed``: max value) over the finite entries; 0 if none, or if the
+    value is not numbers (strings, booleans, objects: left to the input checks)."""
     try:
-        arr = np.abs(np.asarray(value, dtype=float))
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iufc":
+            return 0.0
+        arr = np.asarray(raw.real, dtype=float) if signed else np.abs(raw).astype(float)
     except (TypeError, ValueError):
         return 0.0
     arr = arr[np.isfinite(arr)]
@@ -105,13 +109,13 @@ def warn_feature_units(depth=None, width=None, speed=None, where="", stacklevel=
         n += warn_implausible("depth", depth, DEPTH_LIMIT, "m",
                               f"depth is in metres: {d:g} mm is {d / 1000:g} m, {d:g} cm is "
                               f"{d / 100:g} m", where, stacklevel + 2)
-    if width is not None and _largest(width) > WIDTH_LIMIT:
-        b = _largest(width)
+    if width is not None and _largest(width, signed=True) > WIDTH_LIMIT:
+        b = _largest(width, signed=True)
         n += warn_implausible("width", width, WIDTH_LIMIT, "m",
                               f"width is in metres: {b:g} mm is {b / 1000:g} m, {b:g} cm is "
                               f"{b / 100:g} m", where, stacklevel + 2)
-    if speed is not None and _largest(speed) > SPEED_LIMIT:
-        v = _largest(speed)
+    if speed is not None and _largest(speed, signed=True) > SPEED_LIMIT:
+        v = _largest(speed, signed=True)
         n += warn_implausible("speed", speed, SPEED_LIMIT, "m/s",
                               f"speed is in m/s: {v:g} km/h is {v / 3.6:.3g} m/s", where,
                               stacklevel + 2)

@@ -38,6 +38,13 @@ def test_one_line_warning_with_the_fix(kw, text):
     assert got[0].filename == __file__  # the warning names the user's line
 
 
+def test_dafgen_own_callers_do_not_warn():
+    """The paper's SDOF curves (dafgen.figures) use widths up to 30 m on purpose."""
+    from dafgen.figures import sdof_curves
+
+    assert _caught(lambda: sdof_curves("cosine", np.linspace(0.01, 3.0, 20), 0.1)) == []
+
+
 def test_footprint_path_warns_too_and_plausible_inputs_are_silent():
     qc = models.quarter_car()
     got = _caught(lambda: qc.pothole("cosine", 0.02, 0.5, np.array([80.0]), footprint=0.2))
@@ -50,9 +57,13 @@ def test_all_three_and_the_rules_still_apply():
     qc = models.quarter_car()
     got = _caught(lambda: qc.pothole("cosine", 20.0, 500.0, 100.0))
     assert [str(w.message).split(" =")[0] for w in got] == ["depth", "width", "speed"]
-    with pytest.raises(ValueError, match="speed must be > 0"):
-        qc.pothole("cosine", 0.02, 0.5, -100.0)
-    with pytest.raises(ValueError, match="not strings"):
-        qc.pothole("cosine", "20", 0.5, 10.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnitsWarning)  # bad inputs: the error, no warning
+        with pytest.raises(ValueError, match="speed must be > 0"):
+            qc.pothole("cosine", 0.02, 0.5, -100.0)
+        with pytest.raises(ValueError, match="not strings"):
+            qc.pothole("cosine", "20", 0.5, 10.0)
+        with pytest.raises(ValueError, match="width must be > 0"):
+            qc.pothole("cosine", 0.02, -50.0, 10.0)
     assert warn_feature_units(depth="x", width=None, speed=None) == 0  # left to the checks
     assert _caught(lambda: warn_feature_units(speed=[1.0, np.nan])) == []

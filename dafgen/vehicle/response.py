@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dafgen.checks import finite_array, positive, warn_feature_units
+from dafgen.checks import finite_array, positive
 from dafgen.vehicle.event_combine import (  # noqa: F401  (re-exported: other wings import them)
     MAX_EVENT_SAMPLES,
     MIN_CASES_PER_WORKER,
@@ -127,9 +127,8 @@ class PotholeResponse:
         ``phi_partial``, ``shape``, ``slope``, ``BREAKPOINTS``, ``END_LEVEL``).
     depth, width, speed : array_like
         Depth [m] (> 0 a depression: road r = −depth·r̃), width b [m] > 0 and speed v
-        [m/s] > 0; they broadcast together to the batch shape B. Implausible sizes (depth
-        over 0.5 m, width over 20 m, speed over 70 m/s) give a one-line
-        :class:`dafgen.checks.UnitsWarning`.
+        [m/s] > 0; they broadcast together to the batch shape B. (Implausible sizes are
+        warned about by :meth:`dafgen.Vehicle.pothole`, the public way to make this.)
     workers : int, optional
         Processes for the whole-event search of many cases (see :meth:`Vehicle.pothole`).
 
@@ -176,8 +175,6 @@ class PotholeResponse:
         self.depth = finite_array("depth", depth)
         self.width = positive("width", width)
         self.speed = positive("speed", speed)
-        warn_feature_units(self.depth, self.width, self.speed, stacklevel=3)  # (the user's
-        # call of Vehicle.pothole)
         self.eigenvalues = vehicle.eigenvalues
         self.axle_positions = vehicle.axle_positions
         lam = self.eigenvalues

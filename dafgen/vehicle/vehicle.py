@@ -22,6 +22,8 @@ taken before any magnitude. Modes are ordered by increasing damped frequency |Im
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from dafgen.checks import check_axle_positions, check_shape, finite_array, positive
@@ -478,13 +480,30 @@ class Vehicle:
             ``fork`` this process). Default None: this process. The after-passage harmonics
             are not affected.
 
-        depth, width and speed broadcast together.
+        Returns
+        -------
+        PotholeResponse or RoadResponse
+            Batch shape broadcast(depth, width, speed) (with ``footprint``: speed.shape);
+            the array layouts are in :class:`~dafgen.vehicle.response.PotholeResponse`.
+
+        Warns
+        -----
+        dafgen.checks.UnitsWarning
+            One line per parameter for |depth| > 0.5 m, width > 20 m or speed > 70 m/s (a
+            value in mm, cm or km/h read as SI), with the fix, e.g. "speed is in m/s: 100 km/h
+            is 27.8 m/s"; the computation goes on with the values as given. (Not for calls
+            from dafgen's own modules, the CLI, screening and figures, which check their
+            inputs themselves.)
         """
-        if footprint is not None:
+        caller = sys._getframe(1).f_globals.get("__name__", "")
+        if caller != "dafgen" and not caller.startswith("dafgen."):
+            # (dafgen's own entry points, the CLI, screening and figures, check their inputs
+            # themselves, in their own words; the paper's figures use widths over 20 m)
             from dafgen.checks import warn_feature_units
-            from dafgen.road.road import Road, traverse
 
             warn_feature_units(depth, width, speed)
+        if footprint is not None:
+            from dafgen.road.road import Road, traverse
 
             if np.ndim(depth) or np.ndim(width):
                 raise ValueError("pothole(..., footprint=L): give one depth and one width "
