@@ -7,10 +7,10 @@ The third header line of every generated shape module is ::
 * ``shape`` is the SHA-256 (first 16 hex digits) of the shape file's text (line endings
   normalized to ``\\n``) and of the label the header names it by (``shapes/cosine.py``);
 * ``generator`` is :func:`generator_hash`: the SHA-256 of every module of
-  :mod:`dafgen.codegen` except the orchestration (``generate.py``, ``progress.py`` and
-  this file, which never change a module's bytes), of the templates, and of the installed
-  versions of the packages whose output the bytes depend on (:data:`BYTE_VERSIONS`, pinned
-  in ``constraints.txt``).
+  :mod:`dafgen.codegen` except the orchestration (``generate.py``, ``progress.py``,
+  ``switch.py`` and this file, which never change a module's bytes), of the templates,
+  and of the installed versions of the packages whose output the bytes depend on
+  (:data:`BYTE_VERSIONS`, pinned in ``constraints.txt``).
 
 ``dafgen generate`` reuses a module whose stamp matches and whose bytes match the digest
 recorded for it in the package's ``MANIFEST``, without deriving it again; ``--force``
@@ -28,7 +28,7 @@ __all__ = ["STAMP_MARK", "BYTE_VERSIONS", "hashed_files", "generator_hash", "sou
 
 STAMP_MARK = "# dafgen-stamp: "
 BYTE_VERSIONS = ("sympy", "mpmath", "numpy", "scipy", "jinja2")
-NOT_HASHED = ("generate.py", "stamp.py", "progress.py")
+NOT_HASHED = ("generate.py", "stamp.py", "progress.py", "switch.py")
 DIGEST_CHARS = 32
 HEX = 16
 
