@@ -38,11 +38,22 @@ def test_one_line_warning_with_the_fix(kw, text):
     assert got[0].filename == __file__  # the warning names the user's line
 
 
-def test_dafgen_own_callers_do_not_warn():
+def test_figures_do_not_warn():
     """The paper's SDOF curves (dafgen.figures) use widths up to 30 m on purpose."""
     from dafgen.figures import sdof_curves
 
     assert _caught(lambda: sdof_curves("cosine", np.linspace(0.01, 3.0, 20), 0.1)) == []
+
+
+def test_the_cli_values_are_warned(capsys):
+    from dafgen.cli import main
+
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        code = main(["forces", "--vehicle", "car", "--shape", "cosine", "--depth", "0.02",
+                     "--width", "0.5", "--speed", "100"])
+    err = capsys.readouterr().err + "".join(str(w.message) for w in rec)
+    assert code == 0 and "speed = 100 m/s is over 70 m/s" in err and "27.8 m/s" in err
 
 
 def test_footprint_path_warns_too_and_plausible_inputs_are_silent():

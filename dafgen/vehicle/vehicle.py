@@ -33,6 +33,8 @@ from dafgen.vehicle.modal import group_equal, mode_order
 __all__ = ["Vehicle", "STANDARD_GRAVITY"]
 
 _TWO_PI = 2.0 * np.pi
+_OWN_CHECKS = ("dafgen.screening", "dafgen.figures")
+"""Callers of :meth:`Vehicle.pothole` that check depth, width and speed themselves."""
 STANDARD_GRAVITY = 9.80665
 """g [m/s²] used by ``static_load="gravity"`` unless another ``g`` is given."""
 
@@ -492,13 +494,13 @@ class Vehicle:
             One line per parameter for |depth| > 0.5 m, width > 20 m or speed > 70 m/s (a
             value in mm, cm or km/h read as SI), with the fix, e.g. "speed is in m/s: 100 km/h
             is 27.8 m/s"; the computation goes on with the values as given. (Not for calls
-            from dafgen's own modules, the CLI, screening and figures, which check their
-            inputs themselves.)
+            from :mod:`dafgen.screening`, which checks its survey's columns itself, and
+            :mod:`dafgen.figures`.)
         """
         caller = sys._getframe(1).f_globals.get("__name__", "")
-        if caller != "dafgen" and not caller.startswith("dafgen."):
-            # (dafgen's own entry points, the CLI, screening and figures, check their inputs
-            # themselves, in their own words; the paper's figures use widths over 20 m)
+        if not caller.startswith(_OWN_CHECKS):
+            # (the screening checks its survey's columns itself, once per survey, and the
+            # paper's figures use widths over 20 m on purpose; the CLI's values are warned)
             from dafgen.checks import warn_feature_units
 
             warn_feature_units(depth, width, speed)
