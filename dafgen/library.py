@@ -25,7 +25,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["LIBRARY", "library_path", "known_shapes", "daf"]
+__all__ = ["LIBRARY", "LibraryError", "library_path", "known_shapes", "daf"]
 
 LIBRARY = "generated"
 _ALIAS = "_dafgen_library"
