@@ -10,6 +10,10 @@ from hypothesis import strategies as st
 
 from dafgen.road.profile import Profile
 
+# These tests check the readers on arbitrary values (heights up to 1e3 m, spacings in ft or
+# km): the implausible-units warnings they raise are tested in tests/test_road_issue20.py.
+pytestmark = pytest.mark.filterwarnings("ignore::dafgen.checks.UnitsWarning")
+
 LTPP_LIKE = """ERDFILEV2.00
       3,      5,     -1,      1,      5,       0.0250,     -1,
 TITLE   LTPP-like test section: Run 1

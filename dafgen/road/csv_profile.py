@@ -161,8 +161,22 @@ def _last_data_line(text):
 
 
 def read_csv(p, ux, uz, block_bytes=None):
-    """Read the CSV profile file ``p`` (x units ``ux``, z units ``uz`` from ``units=``, or
-    None). Returns a :class:`~dafgen.road.io_common.Samples`; ValueError naming the line."""
+    """Read a CSV profile file (format: :mod:`dafgen.road.io`).
+
+    Parameters
+    ----------
+    p : str
+        The path.
+    ux, uz : str or None
+        x and z units from ``units=`` (None: the header's, else metres).
+    block_bytes : int, optional
+        Bytes per block (default ``BLOCK_BYTES``).
+
+    Returns
+    -------
+    Samples
+        x, z [m], the file's stem as name, the path as source.
+    """
     st = _CsvState(p)
     for text, line0 in _blocks(p, block_bytes):
         _csv_block(st, text, line0)

@@ -73,8 +73,24 @@ _ERD_HEADER_LINES = 100_000
 
 
 def read_erd(p, ux, uz, channel, block_bytes=None):
-    """Read the ERD profile file ``p`` (units from ``units=``: ``ux``, ``uz`` or None;
-    ``channel`` 1-based or None). Returns a :class:`~dafgen.road.io_common.Samples`."""
+    """Read an ERD text profile file (format: :mod:`dafgen.road.io`).
+
+    Parameters
+    ----------
+    p : str
+        The path.
+    ux, uz : str or None
+        x and z units from ``units=`` (None: the file's, else metres with a warning).
+    channel : int or None
+        1-based channel (default 1).
+    block_bytes : int, optional
+        Bytes per block (default ``BLOCK_BYTES``).
+
+    Returns
+    -------
+    Samples
+        x (from 0) and z [m], the TITLE (or the file's stem) as name, the path as source.
+    """
     blocks = _blocks(p, block_bytes)
     head = []  # the header's lines (the first block(s), up to END)
     parsed = None

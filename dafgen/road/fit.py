@@ -47,7 +47,18 @@ class ShapeFit:
     n_samples: int
 
     def model(self, x):
-        """The fitted road height [m] at positions x [m]: baseline − depth·r̃."""
+        """The fitted road height: baseline − depth·r̃.
+
+        Parameters
+        ----------
+        x : array_like
+            Positions [m] (profile coordinates).
+
+        Returns
+        -------
+        numpy.ndarray
+            Heights [m], up positive, x's shape.
+        """
         x = np.asarray(x, dtype=float)
         c0, c1 = self.baseline
         u = np.asarray(self.module.shape((x - self.start) / self.width), dtype=float)
@@ -73,11 +84,22 @@ class ProfileFit:
 
     @property
     def relative_rms(self):
+        """rms / |depth| of the best fit (inf for a zero depth)."""
         return self.best.rms / abs(self.best.depth) if self.best.depth else np.inf
 
     def road(self, fit=None):
-        """A :class:`dafgen.Road` of the fitted shape placed where it sits on the profile
-        (position = start − first sample of the used window)."""
+        """A :class:`dafgen.Road` of the fitted shape, placed where it sits on the profile.
+
+        Parameters
+        ----------
+        fit : ShapeFit, optional
+            One of ``ranking`` (default: ``best``).
+
+        Returns
+        -------
+        dafgen.Road
+            One library feature at position start − (first sample of the window used).
+        """
         f = self.best if fit is None else fit
         x_lo = self.window[0]
         return Road([(f.start - x_lo, f.module, f.depth, f.width)])
@@ -90,6 +112,20 @@ class ProfileFit:
         shape alone at the same place. Returns a dict of arrays (speed.shape + (m,)):
         ``profile_peak``, ``shape_peak`` (event peaks [N]) and ``relative_difference`` =
         (shape − profile)/profile. Needs library modules with phi_partial.
+
+        Parameters
+        ----------
+        vehicle : dafgen.Vehicle
+            The vehicle.
+        speed : array_like
+            Speeds [m/s].
+        fit : ShapeFit, optional
+            One of ``ranking`` (default: ``best``).
+
+        Returns
+        -------
+        dict of numpy.ndarray
+            ``profile_peak``, ``shape_peak`` [N] and ``relative_difference``.
         """
         prof = self.profile.window(*self.window)
         rp = traverse(vehicle, prof, speed)
@@ -98,6 +134,12 @@ class ProfileFit:
         return dict(profile_peak=a, shape_peak=b, relative_difference=(b - a) / a)
 
     def summary(self):
+        """The ranking as a text table (start, width [m], depth, rms [mm] per shape).
+
+        Returns
+        -------
+        str
+        """
         lines = [f"{'shape':<14} {'start [m]':>10} {'width [m]':>10} {'depth [mm]':>11} "
                  f"{'rms [mm]':>9}"]
         for f in self.ranking:
@@ -142,6 +184,28 @@ def fit_profile(profile, shapes=None, *, window=None, baseline="constant", n_wid
     (x_lo, x_hi) [m], the part of the profile used (default: all of it). ``baseline``:
     "constant" or "linear". ``min_width``/``max_width`` [m] bound the widths tried (default
     2 sample spacings … half the window). Returns a :class:`ProfileFit`.
+
+    Parameters
+    ----------
+    profile : dafgen.road.piecewise.PiecewiseProfile
+        The samples (x, z [m]).
+    shapes : str, module or sequence, optional
+        Library names or modules (default: every library shape).
+    window : (float, float), optional
+        (x_lo, x_hi) [m]: the samples used.
+    baseline : {"constant", "linear"}
+        The road around the pothole: a level, or a level and a grade.
+    n_widths : int
+        Widths on the geometric grid.
+    min_width, max_width : float, optional
+        Bounds of the widths tried [m].
+    refine : bool
+        Refine each shape's best grid point by least squares (default True).
+
+    Returns
+    -------
+    ProfileFit
+        ``best`` and ``ranking`` (by RMS residual).
     """
     if baseline not in ("constant", "linear"):
         raise ValueError(f"baseline must be 'constant' or 'linear'; got {baseline!r}")

@@ -51,7 +51,16 @@ _T, _W = np.polynomial.legendre.leggauss(_N)  # nodes, weights on [−1, 1]
 class MovingAverage:
     """The moving average of a shape module ``mod`` over c = L/b (> 0), as a shape module.
 
-    ``scale_width(b)`` = b(1 + c) and ``start_shift(b)`` = −c b/2 [m] place it on the road.
+    On the road it has width b(1 + c) and starts c b/2 [m] before the original shape
+    (:meth:`dafgen.road.road.Road.with_footprint` places it).
+
+    Parameters
+    ----------
+    mod : module
+        A library shape module (``phi``, ``phi_partial``, ``shape``, ``BREAKPOINTS``,
+        ``END_LEVEL``).
+    c : float
+        L/b > 0: the footprint in widths of the shape.
     """
 
     def __init__(self, mod, c):
@@ -133,14 +142,36 @@ class MovingAverage:
         return self._integral(xi - c / 2, xi + c / 2) / c
 
     def shape(self, eta):
-        """r̄ at η (the averaged shape in its own coordinate), real array; exactly 0 for
-        η ≤ 0 and END_LEVEL for η ≥ 1 (the window wholly before / after the shape)."""
+        """r̄ at η (the averaged shape in its own coordinate).
+
+        Parameters
+        ----------
+        eta : array_like
+            η, any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            r̄, real; exactly 0 for η ≤ 0 and END_LEVEL for η ≥ 1 (the window wholly
+            before / after the shape).
+        """
         eta = np.asarray(eta, dtype=float)
         r = self._rbar_xi(self._xi(eta))
         return np.where(eta >= 1.0, self.END_LEVEL, np.where(eta <= 0.0, 0.0, r))
 
     def slope(self, eta):
-        """dr̄/dη = (1 + c)(r̃_ext(ξ + c/2) − r̃_ext(ξ − c/2))/c (continuous)."""
+        """dr̄/dη = (1 + c)(r̃_ext(ξ + c/2) − r̃_ext(ξ − c/2))/c (continuous).
+
+        Parameters
+        ----------
+        eta : array_like
+            η, any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            The slope, real, eta's shape.
+        """
         xi = self._xi(eta)
         c = self.c
         return (1 + c) * (self._shape_ext(xi + c / 2) - self._shape_ext(xi - c / 2)) / c
@@ -179,7 +210,21 @@ class MovingAverage:
         return np.where(x <= 0.0, 0.0, np.where(past, after, inside))
 
     def phi_partial(self, gamma, s):
-        """Φ̄(γ', η) of the averaged shape, γ' = λ b (1 + c)/v, η ∈ [0, 1] (broadcast)."""
+        """Φ̄(γ', η) of the averaged shape (module docstring).
+
+        Parameters
+        ----------
+        gamma : array_like of complex
+            γ' = λ b (1 + c)/v, broadcast against ``s``.
+        s : array_like of float
+            η ∈ [0, 1].
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, the broadcast shape. A NaN or inf (from the original module or an
+            overflow) raises :class:`~dafgen.road.piecewise_phi.NonFiniteDAF` instead.
+        """
         c = self.c
         g = np.asarray(gamma, dtype=complex) / (1 + c)
         sigma = self._xi(s)
@@ -192,7 +237,18 @@ class MovingAverage:
         return self._checked("phi_partial (averaged)", out, g, s)
 
     def phi(self, gamma):
-        """Φ̄(γ') after the averaged shape: (Φ(γ) + E)(e^{γc} − 1)/(γc) − E, γ = γ'/(1 + c)."""
+        """Φ̄(γ') after the averaged shape: (Φ(γ) + E)(e^{γc} − 1)/(γc) − E, γ = γ'/(1 + c).
+
+        Parameters
+        ----------
+        gamma : array_like of complex
+            γ', any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, gamma's shape (NonFiniteDAF instead of a NaN or inf).
+        """
         c, E = self.c, self.END_LEVEL
         g = np.asarray(gamma, dtype=complex) / (1 + c)
         z = g * c

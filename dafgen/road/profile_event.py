@@ -47,17 +47,12 @@ import numpy as np
 
 from dafgen.road.phi_functions import z_phi2 as _z_phi2
 from dafgen.road.phi_functions import z_phi3 as _z_phi3
-from dafgen.road.profile_search import _REL, ProfileSearch
+from dafgen.road.profile_search import _REL, ProfileSearch, check_long_stretches
+from dafgen.road.profile_search import MAX_SEARCH_SAMPLES as MAX_SEARCH_SAMPLES  # (here too)
 
 __all__ = ["ProfileEvent", "profile_only", "check_long_stretches", "MAX_SEARCH_SAMPLES"]
 
 _CHUNK_BYTES = 192 * 2 ** 20  # per speed chunk (node values, bounds, checkpoints, step tables)
-MAX_SEARCH_SAMPLES = 2e6
-"""Most samples (8 per period of the fastest mode) the extreme search may need on the
-stretches between nodes longer than one period, per case: the branch and bound bisects such
-a stretch down to the oscillations, so its memory grows with the stretch's duration (about
-250 bytes per sample, measured: ≈ 0.5 GB at this bound). Beyond it the event is refused
-(:func:`check_long_stretches`) instead of exhausting memory."""
 _STEP_ULPS = 8  # step lengths equal to within this many ulp of the road length are merged
 _DROP = 1e-14  # intervals shorter than this × the road length are merged (as WholeEvent)
 _CHECK = 8  # exact per-mode curvature (and a state checkpoint) every this many nodes
@@ -65,7 +60,17 @@ _TABLED = 32  # up to this many distinct step lengths: step constants tabled per
 
 
 def profile_only(features):
-    """True when every feature's shape is a profile with pieces of degree 1 or 2."""
+    """True when every feature's shape is a profile with pieces of degree 1 or 2.
+
+    Parameters
+    ----------
+    features : sequence of dafgen.vehicle.event.Feature
+        The road's features.
+
+    Returns
+    -------
+    bool
+    """
     return bool(features) and all(getattr(f.shape, "degree", None) in (1, 2)
                                   and hasattr(f.shape, "phi_nodes") for f in features)
 
@@ -181,11 +186,23 @@ class ProfileEvent(ProfileSearch):
 
     # ------------------------------------------------------------------ public pieces
     def end_time(self):
-        """T_end [s] (N,): when the last contact leaves the last feature."""
+        """When the last contact leaves the last feature.
+
+        Returns
+        -------
+        numpy.ndarray
+            T_end [s] (N,).
+        """
         return self._X_end / self.v
 
     def event_times(self):
-        """Sorted event times (N, E) [s] (every node crossing, merged as in the march)."""
+        """Every node crossing, merged as in the march.
+
+        Returns
+        -------
+        numpy.ndarray
+            Sorted event times [s] (N, E).
+        """
         return self._X[None, :] / self.v[:, None]
 
     def _general(self):
@@ -196,20 +213,47 @@ class ProfileEvent(ProfileSearch):
         return self._whole
 
     def force(self, t):
-        """F [N] at times t (N, T) from time 0 (delegated to :class:`WholeEvent`)."""
+        """F [N] at times t (delegated to :class:`~dafgen.vehicle.event.WholeEvent`).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Times [s] from t = 0, (N, T).
+
+        Returns
+        -------
+        numpy.ndarray
+            F [N] (N, T, m), positive when the tire unloads.
+        """
         return self._general().force(t)
 
     def after_terms(self, cases=None, t_start=None):
         """Harmonic form after T_end: F(T_end + τ) = Re Σ_k c[o, k] e^{λ_k τ} + offset[o],
-        from the march's state at the last exit. Other ``cases``/``t_start`` are delegated
-        to :meth:`WholeEvent.after_terms`. Returns (c (n, m, p), offset (n, m)) [N]."""
+        from the march's state at the last exit.
+
+        Parameters
+        ----------
+        cases, t_start : optional
+            Other cases or start times: delegated to :meth:`WholeEvent.after_terms`.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            c (n, m, p) [N] complex and offset (n, m) [N].
+        """
         if cases is not None or t_start is not None:
             return self._general().after_terms(cases, t_start)
         res = self._run()
         return res["after_c"], res["after_offset"]
 
     def extremes(self):
-        """The dict of :meth:`dafgen.vehicle.event.WholeEvent.extremes` ((N, m) arrays)."""
+        """The whole-event extremes, by the march and the search.
+
+        Returns
+        -------
+        dict of numpy.ndarray
+            As :meth:`dafgen.vehicle.event.WholeEvent.extremes` ((N, m) arrays).
+        """
         return {k: v for k, v in self._run().items() if not k.startswith("after_")}
 
     # ------------------------------------------------------------------ the march
@@ -305,19 +349,6 @@ class ProfileEvent(ProfileSearch):
             W = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
             out.append(W.view(float).reshape(len(rows), -1))
         return out
-
-    def _curv_weights(self, v):
-        """V (R, Nc·p·2) float: w = λ²q + coefs[n] @ V is q″(0) + 2u2/λ on interval n."""
-        T = self.terms
-        lam = T.lam
-        m, p = T.l.size, lam.size
-        vv = v[:, None]
-        rows = [np.broadcast_to(lam * T.d1[:, i], (v.size, p)) for i in range(m)]
-        rows += [vv * (lam * T.d2[:, i] + T.d1[:, i]) for i in range(m)]
-        if self._quad:
-            rows += [vv * vv * (2.0 * T.d2[:, i] + 2.0 * T.d1[:, i] / lam) for i in range(m)]
-        V = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
-        return V.view(float).reshape(len(rows), -1)
 
     def _chunk(self, cases, out):
         T = self.terms
@@ -534,40 +565,6 @@ class ProfileEvent(ProfileSearch):
         q_inf = -u_end / lam
         out["after_c"][cases] = (q_end - q_inf[None, :])[:, None, :] * G[None, :, :]
         out["after_offset"][cases] = (G @ q_inf).real - Ki @ self._end_road
-
-def check_long_stretches(lam, dX, v):
-    """Refuse a profile event whose stretches between nodes need more than
-    :data:`MAX_SEARCH_SAMPLES` search samples at the slowest speed.
-
-    Parameters
-    ----------
-    lam : numpy.ndarray
-        The vehicle's eigenvalues λ [rad/s].
-    dX : numpy.ndarray
-        Lengths [m] of the intervals between events (nodes under any contact).
-    v : numpy.ndarray
-        The speeds [m/s].
-
-    Raises
-    ------
-    ValueError
-        One line: the longest stretch, the speed, the samples needed, and what to do.
-    """
-    f = float(np.max(np.abs(lam))) / (2 * np.pi)  # fastest mode [Hz]
-    if f == 0.0 or dX.size == 0:
-        return
-    v_lo = float(np.min(v))
-    dur = dX / v_lo
-    long = dur[dur * f > 1.0]
-    need = 8.0 * f * float(np.sum(long))
-    if need > MAX_SEARCH_SAMPLES:
-        raise ValueError(
-            f"the profile's longest stretch without a sample is {float(np.max(dX)):.4g} m: at "
-            f"{v_lo:.4g} m/s searching the stretches longer than one period of the fastest "
-            f"mode ({f:.3g} Hz) needs about {need:.3g} samples, more than "
-            f"MAX_SEARCH_SAMPLES = {MAX_SEARCH_SAMPLES:g} (memory): raise the speed, or "
-            "resample the profile more densely (its interpolant is the same)")
-
 
 def _one_blas_thread():
     """The march's matrix products are skinny (inner dimension 4–6) and memory bound: a

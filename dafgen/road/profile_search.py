@@ -42,15 +42,34 @@ import numpy as np
 from dafgen.road.phi_functions import z_phi2 as _z_phi2
 from dafgen.road.phi_functions import z_phi3 as _z_phi3
 
-__all__ = ["ProfileSearch"]
+__all__ = ["ProfileSearch", "check_long_stretches", "MAX_SEARCH_SAMPLES"]
 
 _REL = 1e-13  # search tolerance, relative to the case's max|F|
 _LEVELS = 80  # bisection levels before the search is refused
+MAX_SEARCH_SAMPLES = 2e6
+"""Most samples (8 per period of the fastest mode) the extreme search may need on the
+stretches between nodes longer than one period, per case: the branch and bound bisects such
+a stretch down to the oscillations, so its memory grows with the stretch's duration (about
+250 bytes per sample, measured: ≈ 0.5 GB at this bound). Beyond it the event is refused
+(:func:`check_long_stretches`) instead of exhausting memory."""
 
 
 class ProfileSearch:
     """The extreme search of a :class:`~dafgen.road.profile_event.ProfileEvent` (module
     docstring): a mixin of its methods, not used alone."""
+
+    def _curv_weights(self, v):
+        """V (R, Nc·p·2) float: w = λ²q + coefs[n] @ V is q″(0) + 2u2/λ on interval n."""
+        T = self.terms
+        lam = T.lam
+        m, p = T.l.size, lam.size
+        vv = v[:, None]
+        rows = [np.broadcast_to(lam * T.d1[:, i], (v.size, p)) for i in range(m)]
+        rows += [vv * (lam * T.d2[:, i] + T.d1[:, i]) for i in range(m)]
+        if self._quad:
+            rows += [vv * vv * (2.0 * T.d2[:, i] + 2.0 * T.d1[:, i] / lam) for i in range(m)]
+        V = np.ascontiguousarray(np.stack(rows).reshape(len(rows), -1))
+        return V.view(float).reshape(len(rows), -1)
 
     def _tables(self):
         """Speed-independent (m, n) tables of the direct terms and of the |F″| bound."""
@@ -381,3 +400,37 @@ def _interior_bound(fa, ga, fb, gb, K, L):
                    np.where(sc > s_hi, fa + 0.5 * K * s_hi ** 2, fa + 0.5 * K * s * s))
     none = (s_lo > s_hi) | ~(K > 0)
     return np.where(none, -np.inf, val)
+
+
+def check_long_stretches(lam, dX, v):
+    """Refuse a profile event whose stretches between nodes need more than
+    :data:`MAX_SEARCH_SAMPLES` search samples at the slowest speed.
+
+    Parameters
+    ----------
+    lam : numpy.ndarray
+        The vehicle's eigenvalues λ [rad/s].
+    dX : numpy.ndarray
+        Lengths [m] of the intervals between events (nodes under any contact).
+    v : numpy.ndarray
+        The speeds [m/s].
+
+    Raises
+    ------
+    ValueError
+        One line: the longest stretch, the speed, the samples needed, and what to do.
+    """
+    f = float(np.max(np.abs(lam))) / (2 * np.pi)  # fastest mode [Hz]
+    if f == 0.0 or dX.size == 0:
+        return
+    v_lo = float(np.min(v))
+    dur = dX / v_lo
+    long = dur[dur * f > 1.0]
+    need = 8.0 * f * float(np.sum(long))
+    if need > MAX_SEARCH_SAMPLES:
+        raise ValueError(
+            f"the profile's longest stretch without a sample is {float(np.max(dX)):.4g} m: at "
+            f"{v_lo:.4g} m/s searching the stretches longer than one period of the fastest "
+            f"mode ({f:.3g} Hz) needs about {need:.3g} samples, more than "
+            f"MAX_SEARCH_SAMPLES = {MAX_SEARCH_SAMPLES:g} (memory): raise the speed, or "
+            "resample the profile more densely (its interpolant is the same)")

@@ -63,6 +63,7 @@ class RoadFeature:
 
     @property
     def end(self):
+        """Position [m] where the feature ends (position + width)."""
         return self.position + self.width
 
     @property
@@ -93,6 +94,17 @@ class Road:
     (the profile's first sample is placed at ``position``). Positions [m] are where each
     feature starts, ≥ 0 (t = 0 is the first contact at position 0). Features must not
     overlap (one may start where the previous one ends); they are kept sorted by position.
+
+    Parameters
+    ----------
+    features : sequence of tuple
+        ``(position, shape, depth, width)`` or ``(position, profile)`` items (a bare
+        profile is placed at 0).
+
+    Attributes
+    ----------
+    features : tuple of RoadFeature
+        Sorted by position.
     """
 
     def __init__(self, features, *, _allow_overlap=False):
@@ -164,7 +176,23 @@ class Road:
             profile = "profiles/joint.csv"   # relative to this file; units= optional
             units = "mm"
 
-        Errors name the file and the feature.
+        A profile feature is read by :meth:`PiecewiseProfile.read
+        <dafgen.road.piecewise.PiecewiseProfile.read>` (a Profile without ``fit``, see
+        :mod:`dafgen.road.profile`).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The TOML file.
+
+        Returns
+        -------
+        Road
+
+        Raises
+        ------
+        ValueError
+            One line naming the file and the feature.
         """
         import tomllib
 
@@ -222,7 +250,18 @@ class Road:
         the same position (the averaged feature is ``length`` longer; time origin shifted by
         L/(2v), see :func:`traverse`), and every library-shape feature by
         :class:`dafgen.road.footprint.MovingAverage` of its module (width b + L, same position and
-        depth). Averaged features may overlap (the superposition stays exact)."""
+        depth). Averaged features may overlap (the superposition stays exact).
+
+        Parameters
+        ----------
+        length : float
+            L [m] > 0, the tire's contact length.
+
+        Returns
+        -------
+        Road
+            The averaged road.
+        """
         ok = isinstance(length, (int, float, np.floating, np.integer)) and \
             not isinstance(length, bool) and np.isfinite(length) and length > 0
         if not ok:
@@ -251,7 +290,18 @@ class Road:
         return sum(f.end_level for f in self.features) + 0.0
 
     def height(self, x):
-        """Road height r(x) [m] (up positive) at positions x [m]: the sum of the features."""
+        """Road height r(x) [m] (up positive): the sum of the features.
+
+        Parameters
+        ----------
+        x : array_like
+            Positions [m].
+
+        Returns
+        -------
+        numpy.ndarray
+            r [m], x's shape.
+        """
         x = np.asarray(x, dtype=float)
         r = np.zeros(x.shape)
         for f in self.features:
@@ -261,7 +311,13 @@ class Road:
         return r
 
     def engine_features(self):
-        """The features as :class:`dafgen.vehicle.event.Feature` tuples (x0, a, b, module)."""
+        """The features as the engine takes them.
+
+        Returns
+        -------
+        list of dafgen.vehicle.event.Feature
+            (x0 [m], a [m], b [m], module) per feature, each module checked.
+        """
         from dafgen.vehicle.event import Feature, check_event_shape
 
         out = []
@@ -395,7 +451,18 @@ class RoadResponse(PotholeResponse):
         return self._t_end
 
     def contact_force(self, t):
-        """F [N] at times ``t`` ≥ 0 measured from T_end: offset + the decaying harmonics."""
+        """F [N] after the passage: offset + the decaying harmonics.
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] ≥ 0, measured from T_end (``passage_time``).
+
+        Returns
+        -------
+        numpy.ndarray
+            F [N] (positive when the tire unloads), shape batch + t.shape + (m,).
+        """
         F = super().contact_force(t)
         t = np.asarray(t, dtype=float)
         off = self.after_offset.reshape(self.batch_shape + (1,) * t.ndim + (-1,))
@@ -447,7 +514,7 @@ def check_footprint(vehicle, road, speed, footprint):
         One line naming L, the speed, the samples needed and the largest footprint that
         fits.
     """
-    from dafgen.road.profile_event import MAX_SEARCH_SAMPLES
+    from dafgen.road.profile_search import MAX_SEARCH_SAMPLES
 
     ok = isinstance(footprint, (int, float, np.floating, np.integer)) and \
         not isinstance(footprint, bool) and np.isfinite(footprint) and footprint > 0
@@ -481,31 +548,48 @@ def check_footprint(vehicle, road, speed, footprint):
 def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
     """Whole-event tire forces of ``vehicle`` over ``road`` at ``speed`` [m/s] (any shape).
 
-    ``road``: a :class:`Road` or a :class:`~dafgen.road.profile.Profile` (then a road of that one
-    profile at position 0: t = 0 when the first contact is at its first sample). Returns a
-    :class:`RoadResponse` (the class of ``vehicle.pothole``'s result, batch = speed.shape).
+    With a footprint L, every tire follows the centred moving average of the road over its
+    contact length (the enveloping filter of road-roughness practice, e.g. the IRI's
+    250 mm), exactly: a profile's average is piecewise quadratic
+    (:meth:`~dafgen.road.piecewise.PiecewiseProfile.moving_average`), a library shape's its
+    :class:`~dafgen.road.footprint.MovingAverage` (width b + L, same position). The averaged
+    feature begins L/2 before the feature, so with a footprint **t = 0 when the front edge
+    of the first contact patch reaches road position 0** (its centre is L/2 behind). After
+    the passage each harmonic is the point contact's times sinh(γc/2)/(γc/2), c = L/b, with
+    that shifted time origin (tested). A footprint whose average the search cannot hold in
+    memory is refused, naming the largest that fits (:func:`check_footprint`).
 
-    ``footprint`` = L [m] > 0: every tire follows the centred moving average of the road
-    over its contact length L (the enveloping filter of road-roughness practice, e.g. the
-    IRI's 250 mm), exactly: a profile's average is piecewise quadratic
-    (:meth:`Profile.moving_average`). The averaged feature begins L/2 before the feature,
-    so with a footprint **t = 0 when the front edge of the first contact patch reaches road
-    position 0** (its centre is L/2 behind). After the passage each harmonic is the point
-    contact's times sinh(γc/2)/(γc/2), c = L/b, with that shifted time origin (tested).
-    Library-shape features with a footprint become their exact moving average
-    (:class:`dafgen.road.footprint.MovingAverage`, width b + L, starting at the same position).
+    Parameters
+    ----------
+    vehicle : dafgen.Vehicle
+        The vehicle (its contacts cross the road in turn, axle positions l_i behind).
+    road : Road or dafgen.Profile
+        A profile alone is a road of that one profile at position 0 (t = 0 when the first
+        contact is at its first sample).
+    speed : array_like
+        Speeds [m/s] > 0, any shape (the batch shape of the result).
+    footprint : float, optional
+        L [m] > 0, the tire's contact length.
+    engine : {"auto", "general", "profile", "road"}
+        "auto" (default) computes the extremes of a road whose features are all profiles
+        (and a vehicle whose modes all decay) by the node march of
+        :mod:`dafgen.road.profile_event`; a road of marchable library features at more than
+        one speed by the road march of :mod:`dafgen.road.road_event`; every other road by
+        :class:`dafgen.vehicle.event.WholeEvent`. "general" forces the last, "profile" and
+        "road" the others (ValueError if they do not apply). All give the same suprema
+        (tested to 1e-9 relative, measured ~1e-14); ``force(t)`` is always the general
+        engine's.
+    workers : int, optional
+        N: the extremes of many speeds are searched in N forked processes (at least
+        ``dafgen.vehicle.response.MIN_CASES_PER_WORKER`` speeds per process; same results
+        to rounding, as in ``vehicle.pothole``).
 
-    ``engine``: "auto" (default) computes the extremes of a road whose features are all
-    profiles (and a vehicle whose modes all decay) by the node march of
-    :mod:`dafgen.road.profile_event`; a road of marchable library features at more than one
-    speed by the road march of :mod:`dafgen.road.road_event`; every other road by
-    :class:`dafgen.vehicle.event.WholeEvent`. "general" forces the last, "profile" and "road" the
-    others (ValueError if they do not apply). All give the same suprema (tested to 1e-9
-    relative, measured ~1e-14); ``force(t)`` is always the general engine's.
-
-    ``workers`` = N: the extremes of many speeds are searched in N forked processes (the
-    speeds dealt out in turn, at least ``dafgen.vehicle.response.MIN_CASES_PER_WORKER`` per
-    process; same code and results to rounding, as in ``vehicle.pothole``).
+    Returns
+    -------
+    RoadResponse
+        The class of ``vehicle.pothole``'s result, batch shape = speed.shape; forces F [N]
+        positive when the tire unloads (wheel load = static_load − F); ``force(t)`` of
+        shape batch + t.shape + (m,), times from t = 0 (module docstring).
     """
     if isinstance(road, PiecewiseProfile):
         road = Road([(0.0, road)])

@@ -29,15 +29,9 @@ of the fastest mode and 8 per segment), and each pair's Φ is marched as in
 evaluation per chunk and segment, the increments one product with the per-speed weights.
 A pair's Φ starts at 0 at its entry and continues across the breakpoints of its shape.
 
-**Error bound instead of spot checks.** Writing e^{z(1−x)} = Σ_k z^k (1−x)^k/k! (z = γδ,
-|z| ≤ π/4), the rule's error on a step is Σ_k z^k/k!·e_k with the speed-independent moment
-errors e_k = ∫₀¹ g(x)(1−x)^k dx − Σ_m w_m g(x_m)(1−x_m)^k, g(x) = r̃(s + δx), computed once
-per step (reference by 20- and 24-point Gauss–Legendre, their difference added) for
-k ≤ 16, the rest bounded by 2 max|g| |z|^17 e^{|z|}/17!. |e^{γδ}| ≤ 1, so the error of Φ
-anywhere on a pair's passage is at most |z| Σ_steps (that bound), evaluated per speed and
-mode. Where it exceeds 1e-12 of the largest |Φ| of the pair's passage (the tolerance of the
-general engine's check), or where the marched Φ(γ, 1) differs from ``phi`` by more than
-that, the case is recomputed by :class:`WholeEvent` (never seen on the library shapes).
+**Error bound instead of spot checks** (:mod:`dafgen.road.road_march_checks`): where the
+bound of a pair's marched Φ exceeds 1e-12 of its largest |Φ|, the general engine's check
+decides, and a case that fails it is recomputed by :class:`WholeEvent`.
 The marched Φ at an exit is replaced by ``phi`` (exact).
 
 Extremes: the samples' local extremes, refined exactly, and the free-vibration stretches
@@ -54,12 +48,11 @@ import math
 import numpy as np
 
 from dafgen.road.profile_event import _one_blas_thread
+from dafgen.road.road_march_checks import _moment_bound, _poly_bound, _refuse_marched, spot_check
 from dafgen.road.road_search import RoadSearch, _gl_weights, _rany
 from dafgen.road.road_search import _stretch_bound as _stretch_bound  # (importable here)
 from dafgen.vehicle.event import (
     _EDGE,
-    _GL_1X,
-    _GL_W,
     _GL_X,
     _MARCH_TOL,
     _MIN_ON,
@@ -77,16 +70,23 @@ _CHUNK_BYTES = 64 * 2 ** 20  # per chunk of speeds (kept Ψ and F at every sampl
 _WASTE = 0.3  # a chunk of speeds shares its slowest speed's sample counts: ≤ 30 % extra (fewer,
 # larger chunks: 4 instead of 5 on the benchmark road, 2.5 % faster than ≤ 10 %)
 _MIN_CHUNK = 256  # … unless it is smaller than this
-_K = 16  # moments of the march's error bound (module docstring)
-_REF = [np.polynomial.legendre.leggauss(n) for n in (20, 24)]
-_REF = [(0.5 * (x + 1.0), 0.5 * w) for x, w in _REF]
 _EPS = np.finfo(float).eps
 _DROP = 1e-14  # segments shorter than this × the last event position are merged
 
 
 def road_event_applies(wf):
-    """True when the general engine ``wf`` (WholeEvent) may be replaced by a RoadEvent:
-    more than one speed, features the same for every speed, every feature's Φ marched."""
+    """True when the general engine ``wf`` may be replaced by a RoadEvent.
+
+    Parameters
+    ----------
+    wf : dafgen.vehicle.event.WholeEvent
+        The general engine of the road.
+
+    Returns
+    -------
+    bool
+        More than one speed, features the same for every speed, every feature's Φ marched.
+    """
     if wf.N < 2 or not wf.features:
         return False
     for f in wf.features:
@@ -113,7 +113,17 @@ class RoadEvent(RoadSearch, WholeEvent):
 
     @classmethod
     def from_whole(cls, w):
-        """The RoadEvent of a WholeEvent ``w`` (its per-feature data reused)."""
+        """The RoadEvent of a WholeEvent (its per-feature data reused).
+
+        Parameters
+        ----------
+        w : dafgen.vehicle.event.WholeEvent
+            With ``road_event_applies(w)``.
+
+        Returns
+        -------
+        RoadEvent
+        """
         if not road_event_applies(w):
             raise ValueError("RoadEvent: the features must be the same for every speed and "
                              "every shape's Φ marched (use WholeEvent)")
@@ -178,7 +188,18 @@ class RoadEvent(RoadSearch, WholeEvent):
 
     # ------------------------------------------------------------------ extremes
     def extremes(self, chunk_samples=None):
-        """The dict of :meth:`WholeEvent.extremes` ((N, m) arrays), by the march."""
+        """The whole-event extremes, by the march.
+
+        Parameters
+        ----------
+        chunk_samples : optional
+            Ignored (WholeEvent's argument; the march chunks by speed itself).
+
+        Returns
+        -------
+        dict of numpy.ndarray
+            As :meth:`WholeEvent.extremes` ((N, m) arrays).
+        """
         del chunk_samples
         T = self.terms
         m = T.l.size
@@ -449,7 +470,18 @@ class RoadEvent(RoadSearch, WholeEvent):
     def after_terms(self, cases=None, t_start=None):
         """As :meth:`WholeEvent.after_terms`; after :meth:`extremes` the default call (every
         case, from T_end) takes the exact past part P at the last exit that the march carried
-        (F(T_end + τ) = Re Σ G P e^{λτ} + offset, the offset from the final levels)."""
+        (F(T_end + τ) = Re Σ G P e^{λτ} + offset, the offset from the final levels).
+
+        Parameters
+        ----------
+        cases, t_start : optional
+            As :meth:`WholeEvent.after_terms`.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            c (N, m, p) [N] complex and offset (N, m) [N].
+        """
         if cases is not None or t_start is not None or not hasattr(self, "_P_end"):
             return super().after_terms(cases, t_start)
         T = self.terms
@@ -461,26 +493,7 @@ class RoadEvent(RoadSearch, WholeEvent):
         off = np.broadcast_to((T.G @ q_inf).real - T.K_int @ level, (self.N, T.l.size))
         return c, off.copy()
 
-    @staticmethod
-    def _spot_check(mod, f, cs, pr, cnt, ph0, inc, Ep, ph_end, big, exact):
-        """The general engine's test of a marched segment for cases ``cs``: Φ at the middle
-        sample (from the recurrence's powers) and at the end against phi_partial (``exact``
-        = phi at s = 1, rows of cs), to _MARCH_TOL of the largest |Φ| (per mode). Returns (ok (k,),
-        the exact Φ at the end (k, p))."""
-        jm = (cnt - 1) // 2
-        ph_mid = Ep[jm - 1] * ph0 + inc[jm - 1]
-        if jm > 1:
-            ph_mid += np.einsum("jcp,jcp->cp", Ep[jm - 2::-1], inc[:jm - 1])
-        gam = f["gamma"][cs]
-        s_mid = pr["sa"] + (pr["sb"] - pr["sa"]) * jm / (cnt - 1)
-        ex_mid = np.asarray(mod.phi_partial(gam, np.full((cs.size, 1), s_mid)), complex)
-        check_phi_finite(mod, ex_mid, gam, np.full(cs.size, s_mid))
-        ex_end = exact if exact is not None else np.asarray(
-            mod.phi_partial(gam, np.full((cs.size, 1), pr["sb"])), complex)
-        check_phi_finite(mod, ex_end, gam, np.full(cs.size, pr["sb"]))
-        scale = np.maximum(big, np.maximum(np.abs(ex_mid), np.abs(ex_end)))
-        dev = np.maximum(np.abs(ph_mid - ex_mid), np.abs(ph_end - ex_end))
-        return np.all(dev <= _MARCH_TOL * scale, axis=1), ex_end
+    _spot_check = staticmethod(spot_check)  # (a class attribute: the tests spy on it)
 
     def _nodes(self, pr, cnt):
         """Shape values at the Gauss–Legendre nodes of a pair's steps (cnt − 1, M) and the
@@ -567,46 +580,20 @@ def _scatter_add(out, rows, vals):
         np.add.at(out, rows, vals)
 
 
-def _refuse_marched(mod, inc, ph0, Ep, gam, pr, cnt):
-    """Raise the one-line ValueError of :func:`dafgen.vehicle.event_phi.check_phi_finite`
-    for the first sample of a marched segment whose Φ is NaN or inf (γ and s named)."""
-    ph = ph0.copy()
-    for j in range(cnt - 1):
-        ph = Ep[0] * ph + inc[j]
-        s = pr["sa"] + (pr["sb"] - pr["sa"]) * (j + 1) / (cnt - 1)
-        check_phi_finite(mod, ph, gam, np.full(ph.shape[0], s), what="marched phi_partial")
-    check_phi_finite(mod, ph, gam, np.full(ph.shape[0], pr["sb"]), what="marched phi_partial")
-    raise ValueError(f"{mod!r}: the marched Φ is not finite")  # (not reached)
-
-
 def type_feature(f, rows):
-    """The dafgen.vehicle.event.Feature of an engine feature dict, restricted to ``rows``."""
+    """The Feature of an engine feature dict, restricted to some cases.
+
+    Parameters
+    ----------
+    f : dict
+        A ``WholeEvent.features`` entry.
+    rows : numpy.ndarray
+        Case indices.
+
+    Returns
+    -------
+    dafgen.vehicle.event.Feature
+    """
     from dafgen.vehicle.event import Feature
 
     return Feature(f["x0"][rows], f["a"][rows], f["b"][rows], f["mod"])
-
-
-def _moment_bound(mod, s0, delta, R):
-    """Speed-independent data of the march's error bound on the steps [s0, s0 + δ] (module
-    docstring): (K+2,) = Σ_steps |e_k| for k = 0…K and the last entry Σ_steps 2 max|g|."""
-    ks = np.arange(_K + 1)
-    refs = []
-    for x, w in _REF:
-        g = np.asarray(mod.shape(s0[:, None] + delta * x), dtype=float)  # (n, R)
-        refs.append((g * w) @ ((1.0 - x)[:, None] ** ks))  # (n, K+1)
-    rule = (R * _GL_W) @ (_GL_1X[:, None] ** ks)
-    e = np.abs(refs[1] - rule) + np.abs(refs[1] - refs[0])
-    gmax = np.max(np.abs(g), axis=1)  # (the 24 reference nodes)
-    e += 4 * _EPS * gmax[:, None]
-    return np.r_[np.sum(e, axis=0), 2.0 * np.sum(gmax)]
-
-
-def _poly_bound(mom, az):
-    """Σ_k |z|^k/k! · mom[k] + mom[-1]·|z|^(K+1) e^{|z|}/(K+1)! for |z| (any shape)."""
-    out = np.zeros(np.shape(az))
-    term = np.ones(np.shape(az))
-    for k in range(_K + 1):
-        out += term * mom[k]
-        term = term * az / (k + 1)
-    out += mom[-1] * term * np.exp(az)
-    return out
