@@ -19,6 +19,7 @@ The PNG is written with fixed metadata, so the same tree gives the same bytes.
 import argparse
 import ast
 import sys
+import textwrap
 from collections import defaultdict
 from pathlib import Path
 
@@ -130,10 +131,6 @@ def draw(modules, edges, path):
         if wa != wb:
             wing_edges[(wa, wb)] += 1
 
-    # fixed places: the command line on top, the runtime wings in a row below it (the
-    # generator at their right), the shared top-level modules at the bottom
-    place = {"cli": (0.465, 0.84), "screening": (0.10, 0.52), "road": (0.33, 0.52),
-             "vehicle": (0.615, 0.52), "codegen": (0.872, 0.52), "top level": (0.465, 0.16)}
     colours = {"cli": "#fde0c5", "screening": "#e5d4f0", "road": "#d4ecd4",
                "vehicle": "#d4e4f4", "top level": "#eeeeee", "codegen": "#f6d5d5"}
     fig = plt.figure(figsize=(13.5, 10.5), dpi=110)
@@ -143,29 +140,42 @@ def draw(modules, edges, path):
     ax.axis("off")
     aspect = 10.5 / 13.5
     in_circle = {m for c in circles(modules, edges) for m in c}
-    sizes = {}
+    colw = 0.112
+    sizes, texts = {}, {}
     for wing in WINGS:
-        mods = by_wing.get(wing, [])
-        x, y = place[wing]
         lines = []
-        for m in mods:
+        for m in by_wing.get(wing, []):
             short = m if wing == "top level" else (m.split(".", 2)[2] if m.count(".") > 1
                                                     else "__init__")
             lines.append(f"{short} ({modules[m]})" + (" *" if m in in_circle else ""))
         cols = 2 if len(lines) > 10 else 1
         per = -(-len(lines) // cols) if lines else 1
-        colw = 0.112
-        w = colw * cols + 0.012
-        h = 0.05 + 0.0128 * per
-        sizes[wing] = (w, h)
+        texts[wing] = [lines[c * per:(c + 1) * per] for c in range(cols)]
+        sizes[wing] = (colw * cols + 0.012, 0.05 + 0.0128 * per)
+
+    # places: the runtime wings in a row across the middle, the command line above the gap
+    # between road and vehicle with the generator at the top left, the shared top-level
+    # modules at the bottom, straight below the command line
+    row = ["screening", "road", "vehicle"]
+    gap = max(0.02, (0.98 - sum(sizes[w][0] for w in row)) / (len(row) - 1))
+    place, x = {}, 0.01
+    for wing in row:
+        place[wing] = (x + sizes[wing][0] / 2, 0.50)
+        x += sizes[wing][0] + gap
+    middle = (place["road"][0] + sizes["road"][0] / 2
+              + place["vehicle"][0] - sizes["vehicle"][0] / 2) / 2
+    place["cli"] = (middle, 0.84)
+    place["codegen"] = (0.01 + sizes["codegen"][0] / 2, 0.84)
+    place["top level"] = (middle, 0.16)
+    for wing in WINGS:
+        (x, y), (w, h) = place[wing], sizes[wing]
         ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h,
                                     boxstyle="round,pad=0.004", fc=colours[wing], ec="#555555",
                                     lw=1.2, zorder=2))
         title = "dafgen (top level)" if wing == "top level" else f"dafgen.{wing}"
         ax.text(x, y + h / 2 - 0.017, title, ha="center", va="center", fontsize=10.5,
                 weight="bold", zorder=3)
-        for c in range(cols):
-            chunk = lines[c * per:(c + 1) * per]
+        for c, chunk in enumerate(texts[wing]):
             ax.text(x - w / 2 + 0.008 + c * colw, y + h / 2 - 0.034, "\n".join(chunk),
                     ha="left", va="top", fontsize=7.2, family="monospace", linespacing=1.2,
                     zorder=3)
@@ -200,6 +210,7 @@ def draw(modules, edges, path):
                     return True
         return False
 
+    labels = []
     for (wa, wb), n in sorted(wing_edges.items()):
         p1, p2 = border(wa, wb), border(wb, wa)
         tries = [0.18] if (wb, wa) in wing_edges else [0.0]
@@ -208,17 +219,26 @@ def draw(modules, edges, path):
         ax.add_patch(FancyArrowPatch(p1, p2, arrowstyle="-|>", mutation_scale=14,
                                      connectionstyle=f"arc3,rad={rad}",
                                      lw=1.0 + 0.25 * n ** 0.5, color="#333333", zorder=1))
-        mx, my = curve(p1, p2, rad, 0.5)
+        for t in (0.5, 0.38, 0.62, 0.3, 0.7):   # keep the labels apart
+            mx, my = curve(p1, p2, rad, t)
+            if all(abs(mx - lx) > 0.025 or abs(my - ly) > 0.025 for lx, ly in labels):
+                break
+        labels.append((mx, my))
         ax.text(mx, my, str(n), fontsize=8.5, ha="center", va="center", zorder=4,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "#999999", "lw": 0.5})
     found = circles(modules, edges)
-    note = ("no import circles" if not found
-            else f"{len(found)} import circle(s): " + "; ".join(" → ".join(c) for c in found))
-    ax.text(0.01, 0.012, "dafgen import graph, from ast over dafgen/**/*.py (imports inside "
-            "functions included). An arrow A → B: modules of A import modules of B;\nits "
-            "number counts the (importer, imported) module pairs. Each module with its line "
-            f"count; * marks a module on an import circle.\n{len(modules)} modules, "
-            f"{len(edges)} imports; {note}.", fontsize=8.5, ha="left", va="bottom")
+    if found:
+        note = f"{len(found)} import circle(s): " + "; ".join(
+            " → ".join(m.removeprefix("dafgen.") for m in c) for c in found)
+    else:
+        note = "no import circles"
+    text = ("dafgen import graph, from ast over dafgen/**/*.py (imports inside functions "
+            "included). An arrow A → B: modules of A import modules of B; its number counts "
+            "the (importer, imported) module pairs. Each module with its line count; * marks "
+            f"a module on an import circle. {len(modules)} modules, {len(edges)} imports; "
+            f"{note}.")
+    ax.text(0.01, 0.008, "\n".join(textwrap.wrap(text, 190)), fontsize=8.5, ha="left",
+            va="bottom")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, metadata={"Software": None})
     plt.close(fig)
