@@ -2,7 +2,7 @@
 
 import numpy as np
 
-__all__ = ["mode_order", "group_equal", "from_modal_data", "track_to_undamped"]
+__all__ = ["mode_order", "group_equal", "eigenspace", "from_modal_data", "track_to_undamped"]
 
 
 def mode_order(lam):
@@ -166,3 +166,41 @@ def track_to_undamped(lam, matrices, K, C, A):
         _, col = linear_sum_assignment(np.abs(track[:, None] - new[None, :]))
         track = new[col]
     return np.abs(track[start]) / (2.0 * np.pi)
+
+
+def eigenspace(A, lam, k):
+    """Right basis V (2n×k) and biorthonormal left rows W^H (k×2n) of eigenvalue ``lam``.
+
+    Null spaces of A − λI and its adjoint by SVD; raises ValueError if λ is defective
+    (geometric multiplicity < k).
+
+    Parameters
+    ----------
+    A : (2n, 2n) ndarray
+        The state matrix.
+    lam : complex
+        The (repeated) eigenvalue [rad/s].
+    k : int
+        Its algebraic multiplicity.
+
+    Returns
+    -------
+    V : (2n, k) ndarray
+        Right eigenvectors.
+    WH : (k, 2n) ndarray
+        Left rows with WH V = I.
+    """
+    N = A - lam * np.eye(A.shape[0])
+    _, sv, vh = np.linalg.svd(N)
+    tol = 1e-7 * max(1.0, np.linalg.norm(A, 2))
+    if sv[-k] > tol:
+        raise ValueError(
+            f"the vehicle is defective at λ = {lam:.6g} rad/s: it has {k} equal eigenvalues "
+            f"but fewer independent eigenvectors (critically damped or Jordan block), so "
+            "the modal expansion of Section 3 does not apply."
+        )
+    V = vh[-k:, :].conj().T
+    _, _, vh_l = np.linalg.svd(N.conj().T)
+    W = vh_l[-k:, :].conj().T
+    WH = np.linalg.solve(W.conj().T @ V, W.conj().T)
+    return V, WH

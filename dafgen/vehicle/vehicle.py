@@ -28,7 +28,7 @@ import numpy as np
 
 from dafgen.checks import check_axle_positions, check_shape, finite_array, positive
 from dafgen.vehicle.inputs import _check_symmetric, _static_load
-from dafgen.vehicle.modal import group_equal, mode_order
+from dafgen.vehicle.modal import eigenspace, group_equal, mode_order
 
 __all__ = ["Vehicle", "STANDARD_GRAVITY"]
 
@@ -205,27 +205,7 @@ class Vehicle:
         Dvec = D1 / lam_vec[:, None] + D2  # D_{k,i} of Section 4.3
         self._set_modal(lam_vec, G, Dvec, groups_sizes=[len(g) for g in groups], D2=D2)
 
-    @staticmethod
-    def _eigenspace(A, lam, k):
-        """Right basis V (2n×k) and biorthonormal left rows W^H (k×2n) of eigenvalue ``lam``.
-
-        Null spaces of A − λI and its adjoint by SVD; raises ValueError if λ is defective
-        (geometric multiplicity < k).
-        """
-        N = A - lam * np.eye(A.shape[0])
-        _, sv, vh = np.linalg.svd(N)
-        tol = 1e-7 * max(1.0, np.linalg.norm(A, 2))
-        if sv[-k] > tol:
-            raise ValueError(
-                f"the vehicle is defective at λ = {lam:.6g} rad/s: it has {k} equal eigenvalues "
-                f"but fewer independent eigenvectors (critically damped or Jordan block), so "
-                "the modal expansion of Section 3 does not apply."
-            )
-        V = vh[-k:, :].conj().T
-        _, _, vh_l = np.linalg.svd(N.conj().T)
-        W = vh_l[-k:, :].conj().T
-        WH = np.linalg.solve(W.conj().T @ V, W.conj().T)
-        return V, WH
+    _eigenspace = staticmethod(eigenspace)
 
     def _set_modal(self, lam_vec, G, Dvec, groups_sizes, D2=None):
         self._lam_vec = np.asarray(lam_vec, dtype=complex)
