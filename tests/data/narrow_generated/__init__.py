@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "4c81ca94ee9dbcc461aa90dcd9dcdab0",
-    "gaussian_b10.py": "1a6dfc40fd072c4819e3bee023c762a2",
-    "gaussian_b20.py": "dd63d54c7d4fce1c3fedd3a80982fa8b",
+    "flat_gauss_edges.py": "a865e30c029e275e65cb7cacc4e1be64",
+    "gaussian_b10.py": "67c50582be1a739afc16dfec5d90805c",
+    "gaussian_b20.py": "fa8af3fab8cb4df3dfe16c758a363610",
 }
 
 __all__ = list(SHAPES)

@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "1de3fc7a7ca213d932e88c9b3a314ac5",
+    "arc_edges.py": "2da5153e9228383660b55202a46d685b",
 }
 
 __all__ = list(SHAPES)
