@@ -49,9 +49,7 @@ def library_path():
     LibraryError
         The installed library is missing.
     """
-    import dafgen
-
-    here = Path(dafgen.__file__).parent
+    here = Path(__file__).parent       # this module lives in the installed dafgen package
     for base in (here.parent, here.resolve().parent):
         if (base / LIBRARY / "__init__.py").is_file():
             return base / LIBRARY
