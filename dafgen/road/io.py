@@ -148,7 +148,7 @@ def _fmt(digits):
 
 
 def write_csv(path, x, z, *, header_lines=(), units="m", digits=None):
-    """Write ``# `` comment lines, a header ``x_<u>,z_<u>`` and the samples (atomic).
+    """Write ``#`` comment lines, a header ``x_<u>,z_<u>`` and the samples (atomic).
 
     Parameters
     ----------
@@ -157,7 +157,7 @@ def write_csv(path, x, z, *, header_lines=(), units="m", digits=None):
     x, z : numpy.ndarray
         Positions and heights [m].
     header_lines : sequence of str
-        Comment lines written first, each prefixed ``# ``.
+        Comment lines written first, each prefixed ``#`` and a space.
     units : str
         Unit of both columns in the file ("m", "mm", ...).
     digits : int, optional

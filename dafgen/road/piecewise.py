@@ -14,7 +14,7 @@ The user's class :class:`dafgen.Profile` (:mod:`dafgen.road.profile`) is this cl
 module, which sits above this one).
 
 Feature interface (what the event engine uses; the same as a generated shape module)
------------------------------------------------------------------------------------
+------------------------------------------------------------------------------------
 A profile is the feature (x0, a, b, profile) with start x0 = x[0] [m], width
 b = x[N] − x[0] [m], scale a = ``SCALE`` = 1 m, and on ξ = (x − x0)/b ∈ [0, 1]
 
@@ -284,7 +284,7 @@ class PiecewiseProfile:
         warn_implausible("mean sample spacing", spacing, SPACING_LIMIT, "m", fix, where)
 
     def write_csv(self, path, *, header_lines=(), units="m", digits=None):
-        """Write ``x, z`` columns [``units``] after ``# `` comment lines (atomic write).
+        """Write ``x, z`` columns [``units``] after ``#`` comment lines (atomic write).
 
         Parameters
         ----------
