@@ -11,7 +11,8 @@ between two runs in this same process:
   :class:`dafgen.codegen.partial_gate.FastReference` (after); the values must agree
   exactly (as doubles);
 * **one new shape**: ``generate`` of a folder of one user shape into an empty package,
-  every gate on, with the gate as it was (``partial.self_check``) and as it is;
+  every gate on, with the gates as they were (``partial.self_check`` with
+  ``partial.Reference``; the shape gate by sympy substitution) and as they are;
 * **nothing changed**: ``generate`` and ``generate --check`` of a copy of the library
   (shapes/ and generated/ copied to a temporary folder), which derive nothing;
 * **refusal**: ``(4*xi*(1 - xi))**60``, refused (Taylor panels) before its closed form.
@@ -78,18 +79,34 @@ def _one_shape(tmp, name, expr, tag):
     return cpu, wall
 
 
-def bench_new_shapes(tmp, names):
-    from dafgen.codegen import build, partial
+def _by_subs(expr):
+    """The shape gate's evaluator as it was: sympy substitution at 50 digits."""
+    import mpmath
+    import sympy
 
-    fast = build.partial_gate
+    from dafgen.codegen.symbols import xi
+
+    def by_subs(x):
+        with mpmath.workdps(50):
+            return mpmath.mpf(sympy.N(expr.subs(xi, x), 50))
+    return by_subs
+
+
+def bench_new_shapes(tmp, names):
+    """Before: the phi_partial gate through partial.self_check (partial.Reference) and the
+    shape gate by sympy substitution, as they were; after: as they are."""
+    from dafgen.codegen import build, partial, selfcheck
+
+    fast, evaluator = build.partial_gate, selfcheck._exact_evaluator
     rows = []
     for name in names:
         build.partial_gate = lambda module, data, width=None: partial.self_check(
             module, data, width=width)
+        selfcheck._exact_evaluator = _by_subs
         try:
             before = _one_shape(tmp, name, USER_SHAPES[name], "before")
         finally:
-            build.partial_gate = fast
+            build.partial_gate, selfcheck._exact_evaluator = fast, evaluator
         after = _one_shape(tmp, name, USER_SHAPES[name], "after")
         rows.append((name, before, after))
         print(f"one new shape {name}: before {before[0]:.2f} s CPU ({before[1]:.1f} s wall), "

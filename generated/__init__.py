@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "3b2723944f70cc481596cb52a89c91e7",
-    "cosine.py": "88dc1acb0e21d485679758640ca6d6da",
-    "gaussian.py": "02a7f3d8e9389de830abcffe51c15b00",
-    "half_sine.py": "0bfcafc05186041d52efaa87d26c661b",
-    "poly2.py": "b742bdc1ccdfe7a0943b3eee1a15cf3c",
-    "poly4.py": "aae0e704cdb6b61035184337cdc23143",
-    "ramp.py": "5907f04cd77c2944520302acf09dea63",
-    "settlement.py": "d550c16a4fcb68e4663cfd9f79910b03",
-    "sin4.py": "cd37d63b0d94e8a2dbb243efa1999058",
-    "trapezoid.py": "367a9115d53942f5fb2e9c7ace607dae",
-    "triangle.py": "de4406fdac4b61f545c0bc0179a1d812",
+    "circular_arc.py": "b983d6cf98935a0b2170eea2f5a01f80",
+    "cosine.py": "7b371483cad2b7d36afc1660f238be1d",
+    "gaussian.py": "a820493cbe79c18b34bd40e51d663684",
+    "half_sine.py": "c17d134f601835f99ad381ed181a6e4e",
+    "poly2.py": "78d5c706fd7ec41c320a8633c4332191",
+    "poly4.py": "d275cb856de014015524e6365dfbdae4",
+    "ramp.py": "0798451e72aa512a2d564b1f0c954fc4",
+    "settlement.py": "656733d92f6c4572a42dd4572bd81a7f",
+    "sin4.py": "9fc4acb22c23c62173dff0af599c0e91",
+    "trapezoid.py": "a344928f1e11b25e918738b3cb0ca435",
+    "triangle.py": "93d22c001abfc0343e3c60712700457c",
 }
 
 __all__ = list(SHAPES)

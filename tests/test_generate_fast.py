@@ -361,3 +361,28 @@ def test_check_force_regenerates_the_library_byte_for_byte():
     out = _cli("generate", "--check", "--force", cwd=ROOT)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "every shape derived and compared byte for byte" in out.stdout
+
+
+def test_shape_gate_evaluator_matches_sympy_substitution():
+    """The shape()/slope() gate evaluates the source expression compiled for mpmath; it
+    must equal sympy's substitution at 50 digits, across an irrational breakpoint too."""
+    import sympy
+
+    from dafgen.codegen import selfcheck
+    from dafgen.codegen.symbols import xi
+
+    half = sympy.sqrt(2) / 2
+    exprs = [sympy.Piecewise((xi / half, xi < half), ((1 - xi) / (1 - half), True)),
+             sympy.exp(xi) * sympy.sin(sympy.pi * xi) * 3 * sympy.sqrt(3) / 2,
+             sympy.Abs(sympy.sin(4 * sympy.pi * xi)) * xi]
+    for expr in exprs:
+        fast = selfcheck._exact_evaluator(expr)
+        assert fast.__name__ == "fast", expr
+        with mpmath.workdps(50):
+            b = mpmath.sqrt(2) / 2
+            points = [mpmath.mpf(k) / 37 for k in range(38)] + [b - mpmath.mpf(10) ** -30,
+                                                                 b + mpmath.mpf(10) ** -30]
+            for x in points:
+                want = mpmath.mpf(sympy.N(expr.subs(xi, x), 50))
+                assert abs(fast(x) - want) <= mpmath.mpf(10) ** -45 * max(1, abs(want)), \
+                    (expr, x)

@@ -134,12 +134,15 @@ class _Cache:
             and isinstance(data.get("code"), str) and (data.get("gated", True) or not gated)
         return data if ok else None
 
-    def seconds(self, name):
-        """The last measured derivation time of shape ``name`` here (any key), or None."""
+    def seconds(self, name, gated=True):
+        """The last measured derivation time of shape ``name`` here (any key, the same
+        ``gated``: a check without gates is faster), or None."""
         try:
             data = json.loads((self.dir / f"{name}.json").read_text(encoding="utf-8"))
             value = float(data["seconds"])
-        except (OSError, ValueError, KeyError, TypeError):
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return None
+        if data.get("gated", True) != gated:
             return None
         return value if 0 < value < 1e5 else None
 
@@ -257,9 +260,10 @@ def build_all(shapes_dir, out_dir, use_cache=True, log=print, time_limit=None, g
             todo.append((source, rel))
         files[f"{source.name}.py"] = text
     kept = len(sources) - len(todo)
-    measured = {s.name: cache.seconds(s.name) for s, _ in todo}
+    measured = {s.name: cache.seconds(s.name, gated=gates) for s, _ in todo}
     estimates = {name: value or DEFAULT_SECONDS for name, value in measured.items()}
-    progress = Progress(estimates, log, known=[n for n, v in measured.items() if v])
+    progress = Progress(estimates, log, known=[n for n, v in measured.items() if v],
+                        checked=gates)
     what = "every gate" if gates else "no gates (a check writes nothing)"
     log(f"{_relative(shapes_dir, out_dir, budget=200)} -> {out_dir}: {len(sources)} shapes; "
         f"{kept} current{' (stamp and manifest digest match)' if kept else ''}, "

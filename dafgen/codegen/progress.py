@@ -50,10 +50,13 @@ class Progress:
         Where lines go (``print``).
     known : iterable of str
         The shapes whose estimate was measured in an earlier run.
+    checked : bool
+        Whether the gates run (``--check --force`` derives without them).
     """
 
-    def __init__(self, estimates, log, known=()):
+    def __init__(self, estimates, log, known=(), checked=True):
         self.estimates = dict(estimates)
+        self.verb = "derived and checked in" if checked else "derived (no gates) in"
         self.known = set(known)       # names whose estimate was measured before
         self.log = log
         self.done = 0
@@ -83,5 +86,5 @@ class Progress:
                    for n, v in list(self.estimates.items())[self.done:])
         tail = f"; about {duration(left)} left" if self.done < len(self.estimates) else ""
         short = _first_clause(method)
-        self.log(f"[{self.done}/{len(self.estimates)}] {name}: derived and checked in "
+        self.log(f"[{self.done}/{len(self.estimates)}] {name}: {self.verb} "
                  f"{seconds:.1f} s ({short}){tail}")

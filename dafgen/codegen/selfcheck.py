@@ -90,6 +90,34 @@ def near_zero_points():
 SHAPE_TOL = 1e-12    # a wrong piece or branch is off by far more; rounding by far less
 
 
+def _exact_evaluator(expr):
+    """x -> expr(x) at 50 digits: the expression compiled for mpmath (lambdify), checked
+    against sympy's own substitution at five points; sympy's substitution (40x slower) if
+    they disagree beyond 1e-45 or the compiled form fails."""
+    from dafgen.codegen.symbols import xi
+
+    def by_subs(x):
+        with mpmath.workdps(50):
+            return mpmath.mpf(sympy.N(expr.subs(xi, x), 50))
+
+    try:
+        compiled = sympy.lambdify(xi, expr, "mpmath")
+
+        def fast(x):
+            with mpmath.workdps(50):
+                return mpmath.mpf(mpmath.re(compiled(mpmath.mpf(x))))
+
+        with mpmath.workdps(50):
+            for t in ("0.0123", "0.31", "0.5", "0.777", "0.99"):
+                x = mpmath.mpf(t)
+                want = by_subs(x)
+                if not abs(fast(x) - want) <= mpmath.mpf(10) ** -45 * max(1, abs(want)):
+                    return by_subs
+        return fast
+    except Exception:       # a form lambdify cannot compile: the substitution route
+        return by_subs
+
+
 def shape_and_slope(module, valid, per_piece=200, where="<shape>"):
     """Compare the module's ``shape`` and ``slope`` with the source expression.
 
@@ -101,11 +129,7 @@ def shape_and_slope(module, valid, per_piece=200, where="<shape>"):
     documents). A disagreement beyond 1e-12 × max(1, |value|) is an error naming the
     point. Returns the worst relative disagreement of (shape, slope).
     """
-    from dafgen.codegen.symbols import xi
-
-    def exact(x):
-        with mpmath.workdps(50):
-            return mpmath.mpf(sympy.N(valid.expr.subs(xi, x), 50))
+    exact = _exact_evaluator(valid.expr)
 
     points = []      # (x, direction of the one-sided difference)
     bps = [sympy.N(p.lo, 40) for p in valid.pieces] + [sympy.Integer(1)]
