@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "a865e30c029e275e65cb7cacc4e1be64",
-    "gaussian_b10.py": "67c50582be1a739afc16dfec5d90805c",
-    "gaussian_b20.py": "fa8af3fab8cb4df3dfe16c758a363610",
+    "flat_gauss_edges.py": "a6b21ec1b5175fbc129094459d928dbc",
+    "gaussian_b10.py": "eb98b3432a9aebc94b9e191eebd54f0f",
+    "gaussian_b20.py": "fe3d4e86f4886985608ab849ba0dd2bd",
 }
 
 __all__ = list(SHAPES)

@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "2da5153e9228383660b55202a46d685b",
+    "arc_edges.py": "317b2e204707dd948b9d03a7148b36ff",
 }
 
 __all__ = list(SHAPES)
