@@ -199,19 +199,17 @@ def import_package(folder):
     Returns
     -------
     str
-        Its package name (for ``dafgen.daf(name, package)``).
+        The folder's absolute path, which ``dafgen.daf(name, package)`` and
+        ``known_shapes(package)`` load from there (the name ``"generated"`` always means the
+        installed library, so a user's own ``./generated`` is reached by its path).
     """
-    import importlib
     from pathlib import Path
 
     path = Path(folder).resolve()
     if not (path / "__init__.py").is_file():
         raise BadInput(f"--package {folder}: not a generated package (no __init__.py); make "
                         "it with `dafgen generate --shapes DIR --out DIR`")
-    if str(path.parent) not in sys.path:
-        sys.path.insert(0, str(path.parent))
-    importlib.invalidate_caches()
-    return path.name
+    return str(path)
 
 
 def run_command(body, args):
