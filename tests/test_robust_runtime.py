@@ -309,12 +309,14 @@ MAP = ("map", "--widths", "0.2:1:4", "--speeds", "5:20:3")
     ("m.xyz", "unknown figure format 'xyz'"),
 ])
 def test_map_out_checked_before_computing(capsys, tmp_path, monkeypatch, out, needle):
-    from dafgen.cli import vehicle_commands
+    from dafgen.cli import map_command
 
     def boom(*a, **k):  # the grid must not be computed for a bad --out
         raise AssertionError("computed before checking --out")
 
-    monkeypatch.setattr(vehicle_commands, "map_forces", boom)
+    # both grid routes (the default event peak and the after-passage quantities)
+    monkeypatch.setattr(map_command, "map_forces", boom)
+    monkeypatch.setattr(map_command, "map_event", boom)
     code, o, err = run(capsys, *MAP, "--out", tmp_path / out)
     assert code == 2 and needle in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
