@@ -28,7 +28,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "fa1f39d027f0b777228b2c78505e72a6",
+    "circular_arc.py": "f517e5d5dc1158955b7039aa5affc5cf",
     "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
     "gaussian.py": "e62d088b237a277814429519568a7877",
     "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",

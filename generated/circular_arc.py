@@ -5055,6 +5055,9 @@ def _prefix(g, upto):
             base = pre[_PP_QT].copy()
             acc = np.zeros_like(base)
             h = np.multiply.outer(0.5 * _PP_W[_PP_QT:upto], g)
+            # Re h >= -30: exp(2h) - 1 = -1 to 1e-26 below, and sinh(h) would overflow
+            # (inf * exp(h) = inf * 0 = NaN from Re h < -710)
+            np.maximum(h.real, -30.0, out=h.real)
             em = 2.0 * np.exp(h) * np.sinh(h)
             lim = 0.5 * np.abs(base)
             for q in range(_PP_QT, upto):
@@ -5093,7 +5096,9 @@ def _carry(g, idx):
             c = int(counts[q])
             z = gs[:c] * _PP_W[q]
             full = z * _phi_sum(_PP_C[q], z, np.full(c, _PP_W[q] * _PP_IW[q]))
-            acc[:c] += 2.0 * np.exp(0.5 * z) * np.sinh(0.5 * z) * (base[:c] + acc[:c]) + full
+            h = 0.5 * z
+            np.maximum(h.real, -30.0, out=h.real)   # as in _prefix (no inf * 0)
+            acc[:c] += 2.0 * np.exp(h) * np.sinh(h) * (base[:c] + acc[:c]) + full
             carry[:c] = base[:c] + acc[:c]
             far = np.flatnonzero(np.abs(acc[:c]) > 0.5 * np.abs(base[:c]))   # re-based
             if far.size:
@@ -5273,7 +5278,8 @@ def _partial_1(g, x, prefix):
         for q in range(_PP_QT + len(vals) - 1, p):
             z = g * _PP_WL[q]
             full = z * _phi_sum_1(_PP_CL[q], z, _PP_WL[q] * _PP_IWL[q])
-            acc += 2.0 * cmath.exp(0.5 * z) * cmath.sinh(0.5 * z) * (base + acc) + full
+            h = 0.5 * z if z.real > -60.0 else complex(-30.0, 0.5 * z.imag)   # as in _prefix
+            acc += 2.0 * cmath.exp(h) * cmath.sinh(h) * (base + acc) + full
             vals.append(base + acc)
             if abs(acc) > 0.5 * abs(base):      # re-based, as in _prefix
                 base += acc
