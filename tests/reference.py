@@ -162,11 +162,14 @@ class PartialReference:
 
         return mpmath.exp(g * (s - a)) * ray(a) - mpmath.exp(g * (s - b)) * ray(b)
 
+    def _use_rays(self, g):
+        return abs(g) >= self.RAY_MIN and abs(g.imag) >= abs(g.real)
+
     def _value(self, g, s, dps):
         with mpmath.workdps(dps):
             g = mpmath.mpc(g)
             s = mpmath.mpf(s)
-            rays = abs(g) >= self.RAY_MIN and abs(g.imag) >= abs(g.real)
+            rays = self._use_rays(g)
             total = mpmath.mpc(0)
             for f, lo, hi in self.pieces:
                 a, b = mpmath.mpf(sympy.N(lo, dps)), mpmath.mpf(sympy.N(hi, dps))
@@ -207,3 +210,62 @@ class PartialReference:
             ks = abs(s * g * (v2 + self.shape(s, dps + 15)) / v2)
         v = complex(v2)
         return (v.conjugate() if flip else v), float(kg), float(ks)
+
+
+def far_reference(base):
+    """A :class:`PartialReference` subclass (``base``: it or a subclass) for any |γ| on both
+    half-planes, returning mpmath values (no float64 overflow): on the right half-plane
+    the direct quadrature keeps only ξ ≤ 200/Re γ (the shapes tested start at ξ = 0; the
+    rest of the integrand is below e^{−200} of its value there), as the left half-plane
+    keeps only the last 150/|Re γ| below s."""
+
+    class FarReference(base):
+        """Also the rays wherever Re γ > 0 and |γ| >= RAY_MIN (Im γ >= 0 after the flip: the
+        rays go down and right, and the √ pieces of the shapes tested keep their cuts off
+        the open lower half-plane); a real γ > 0 there is evaluated at γ(1 + 1e-45 i)
+        (a change far below the 25 digits asked for) and its real part is taken."""
+
+        def _use_rays(self, g):
+            return abs(g) >= self.RAY_MIN and (abs(g.imag) >= abs(g.real) or g.real > 0)
+
+        def _value(self, g, s, dps):
+            with mpmath.workdps(dps):
+                g = mpmath.mpc(g)
+                if g.real > 0 and g.imag == 0 and abs(g) >= self.RAY_MIN:
+                    v = super()._value(mpmath.mpc(g.real, g.real * mpmath.mpf(10) ** -45), s,
+                                       dps)
+                    return mpmath.mpc(v.real, 0)
+            return super()._value(g, s, dps)
+
+        def _segment_direct(self, f, g, s, a, b):
+            if g.real > 0:
+                b = min(b, 200 / g.real)
+                if b <= a:
+                    return mpmath.mpc(0)
+            return super()._segment_direct(f, g, s, a, b)
+
+        def exact(self, z, s):
+            """(Φ(z, s) as an mpmath mpc at 25+ digits, κ_γ, κ_s) at the exact doubles z, s."""
+            z, s = complex(z), float(s)
+            if z == 0 or s == 0:
+                return mpmath.mpc(0), 1.0, 1.0
+            flip = z.imag < 0
+            zz = z.conjugate() if flip else z
+            dps = (30 + int(2 * max(0.0, math.log10(abs(z))))
+                   + int(2 * max(0.0, -math.log10(s))))
+            while True:
+                v1, v2 = self._value(zz, s, dps), self._value(zz, s, dps + 15)
+                if abs(v1 - v2) <= mpmath.mpf(10) ** -25 * abs(v2):
+                    break
+                dps *= 2
+                if dps > 1000:
+                    raise RuntimeError(f"reference did not converge at gamma={z}, s={s}")
+            with mpmath.workdps(dps + 15):
+                g = mpmath.mpc(zz)
+                h = mpmath.mpf(10) ** -12
+                vh = self._value(g * (1 + h), s, dps + 15)
+                kg = abs((vh - v2) / h / v2)
+                ks = abs(s * g * (v2 + self.shape(s, dps + 15)) / v2)
+            return (mpmath.conj(v2) if flip else v2), float(kg), float(ks)
+
+    return FarReference
