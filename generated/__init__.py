@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "f517e5d5dc1158955b7039aa5affc5cf",
-    "cosine.py": "d7bdfab75e2bf45ca45dd8233b2dc234",
-    "gaussian.py": "e62d088b237a277814429519568a7877",
-    "half_sine.py": "b446db4f3addfaf580b9ea6fdeb7cc5c",
-    "poly2.py": "c1fa995f0bb6ab4c5a0d35ff51de03bb",
-    "poly4.py": "11a4f286d640c8fd3a55d79797d59bb8",
-    "ramp.py": "64e39cbf601ade76993de9f8c9792032",
-    "settlement.py": "d8134fefdcb03b2d23535b98e8cfbdbd",
-    "sin4.py": "19977d95c85179d0733ce6d9593088ad",
-    "trapezoid.py": "5cd88cfa77f7d88c640d23c8d0066bc8",
-    "triangle.py": "2aa57ecc0b91a466403b610946869c77",
+    "circular_arc.py": "65ca0d6d7995374a9e2c522f76a5f320",
+    "cosine.py": "fe4434fb3e90a8b1aba04b458a3bc913",
+    "gaussian.py": "7fd1e6aff40f6fc122c3d03564239ec2",
+    "half_sine.py": "02bfcdbae12fae6f35bcc642495f6df0",
+    "poly2.py": "af8856881d9666e664333df0b3bfdcf2",
+    "poly4.py": "d3c435d7dcc85ee8856fa2cf377c773a",
+    "ramp.py": "548ccca38da93ae7e644499fabc675a8",
+    "settlement.py": "6665404b9eb2c252d1e547ca5bef8715",
+    "sin4.py": "f7f37c8c3fdf47d074fdc341e47063a6",
+    "trapezoid.py": "76d6d6b2196a20f807e305017458bd5e",
+    "triangle.py": "ee68713040eb22519f592fccd4975850",
 }
 
 __all__ = list(SHAPES)

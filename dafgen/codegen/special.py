@@ -274,7 +274,8 @@ def erfcx_code():
         "        f[m] = p",
         "    rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn",
         "    tr = t[rest]",
-        "    a2r = tr.real * tr.real + tr.imag * tr.imag",
+        "    with np.errstate(over='ignore'):   # |t| > 1.3e154: inf, the last band (intended)",
+        "        a2r = tr.real * tr.real + tr.imag * tr.imag",
     ]
 
     def band(hi):
@@ -287,7 +288,8 @@ def erfcx_code():
         coeffs = [float((-1) ** j * mpmath.fac2(2 * j + 1)) for j in range(n)]
         out += band(hi) + [
             "    if m.size:",
-            "        v = 1.0 / t[m]",
+            "        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)",
+            "            v = 1.0 / t[m]",
             "        w = 0.5 * v * v",
             f"        p = w * {number(coeffs[-1])}",
             f"        p += {number(coeffs[-2])}",
