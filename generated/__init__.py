@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "65ca0d6d7995374a9e2c522f76a5f320",
-    "cosine.py": "fe4434fb3e90a8b1aba04b458a3bc913",
-    "gaussian.py": "7fd1e6aff40f6fc122c3d03564239ec2",
-    "half_sine.py": "02bfcdbae12fae6f35bcc642495f6df0",
-    "poly2.py": "af8856881d9666e664333df0b3bfdcf2",
-    "poly4.py": "d3c435d7dcc85ee8856fa2cf377c773a",
-    "ramp.py": "548ccca38da93ae7e644499fabc675a8",
-    "settlement.py": "6665404b9eb2c252d1e547ca5bef8715",
-    "sin4.py": "f7f37c8c3fdf47d074fdc341e47063a6",
-    "trapezoid.py": "76d6d6b2196a20f807e305017458bd5e",
-    "triangle.py": "ee68713040eb22519f592fccd4975850",
+    "circular_arc.py": "726b1f708c1cb17eec6c05d7567b578f",
+    "cosine.py": "562e981ea8d52d7b7649937f7272a57f",
+    "gaussian.py": "cf0c8535e6a3c446d0fadeab8ebd546e",
+    "half_sine.py": "fbc24f30f339e58f42e7d909c263a027",
+    "poly2.py": "58ceee2d89d72357f2fae4ee85edddfc",
+    "poly4.py": "1e176470aea2fdcade5fba8f09993121",
+    "ramp.py": "0f48f6247e59b8e823cfc003847b0e09",
+    "settlement.py": "0ddbd32c56b3cf77968ff7ba93913777",
+    "sin4.py": "d2275e2d5c48d838d58c8e18e0e1d27f",
+    "trapezoid.py": "5a224c5df1f9f82968802b701190a29d",
+    "triangle.py": "de27897f2510c9a615ddacf137e8c539",
 }
 
 __all__ = list(SHAPES)

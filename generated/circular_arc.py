@@ -5394,7 +5394,8 @@ def phi_partial(gamma, s):
         one = np.flatnonzero(xs == 1.0)
         if one.size:   # Phi(gamma, 1) = phi(gamma) exactly: phi itself, on these gammas
             out[one] = phi(gb[one])
-        _overflow_rule(gb, xs, out)
+        if gf.real.max(initial=0.0) > 690.0 or not np.isfinite(out).all():
+            _overflow_rule(gb, xs, out)   # (rare here: a cheap test first)
         out = out.reshape(shape)
         return out[()] if out.ndim == 0 else out
     out = np.empty(xs.size, dtype=np.complex128)

@@ -2,7 +2,10 @@
 
 Shapes: every one with a special-function or fallback route, the library's circular arc
 (scaled Bessel I₁, algebraic ends) and Gaussian (scaled erfc), and the test shapes of
-``tests/data/narrow_shapes`` (narrow and several-piece Gaussians) and
+``tests/data/narrow_shapes`` (the narrow Gaussian σ = b/10 and the several-piece
+Gaussian; not σ = b/20, whose reference did not converge within 1000 digits on the
+steepest-descent rays at γ = −82.6 − 208i, s = 1: e^{−(ξ−½)²/(2σ²)} grows like e^{y²/(2σ²)}
+a distance y off the real axis, and the two ray terms cancel) and
 ``tests/data/piece_shapes`` (flat bottom with circular-arc edges).
 
 Pairs per shape (seeded):
@@ -37,7 +40,6 @@ SHAPES = {
     "circular_arc": ("shapes", "generated", False, None),
     "gaussian": ("shapes", "generated", True, None),
     "gaussian_b10": ("tests/data/narrow_shapes", "narrow_generated", True, "narrow"),
-    "gaussian_b20": ("tests/data/narrow_shapes", "narrow_generated", True, "narrow"),
     "flat_gauss_edges": ("tests/data/narrow_shapes", "narrow_generated", True, "narrow"),
     "arc_edges": ("tests/data/piece_shapes", "piece_generated", False, None),
 }

@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "4c81ca94ee9dbcc461aa90dcd9dcdab0",
-    "gaussian_b10.py": "1a6dfc40fd072c4819e3bee023c762a2",
-    "gaussian_b20.py": "dd63d54c7d4fce1c3fedd3a80982fa8b",
+    "flat_gauss_edges.py": "62ab844287356f7054de420dbbbd1a63",
+    "gaussian_b10.py": "a145c6d0fc26bea6f64d8f39f9728cca",
+    "gaussian_b20.py": "cf3be0f2e6372d6f3d7404a3470162b8",
 }
 
 __all__ = list(SHAPES)

@@ -30,6 +30,16 @@ one exists: |gamma| -> inf with Re(gamma) < +inf (gamma = -inf, +-inf*1j, ...) g
 the direction _SIGN0 * exp(1j*Im(gamma)*s) (_SIGN0 = 1.0, the sign of r just after its
 first non-zero point _NZ0; 0 for s <= _NZ0); Re(gamma) = +inf with an infinite Im(gamma)
 gives NaN (no limit).
+
+Overflow (the same rule for phi and phi_partial, finite gamma): |Phi(gamma, s)| grows like
+exp(Re(gamma)*(s - _NZ0)) on the right half-plane and leaves the float64 range from about
+Re(gamma)*(s - _NZ0) = 709. Both compute it there in logarithmic form (phi beyond
+Re(gamma) = 700; phi_partial where Re(gamma)*(s - _NZ0) > 690, as
+exp(gamma*(s - a) + log(Phi(gamma, a))) with a = _NZ0 + 600/Re(gamma), which leaves out a
+part below e^-600 of the rest) and give the value where it is representable, else +-inf in
+each component, with the signs of the true value's real and imaginary parts (imaginary
+part 0 for real gamma); never NaN. A NaN, or an inf anywhere else, would be a defect of
+this module: phi and phi_partial raise FloatingPointError naming gamma (and s) instead.
 """
 
 import cmath
@@ -3114,13 +3124,15 @@ def _erfcx_f(t):
         f[m] = p
     rest = np.flatnonzero(~near)   # the bands below, by |t|, taken off in turn
     tr = t[rest]
-    a2r = tr.real * tr.real + tr.imag * tr.imag
+    with np.errstate(over='ignore'):   # |t| > 1.3e154: inf, the last band (intended)
+        a2r = tr.real * tr.real + tr.imag * tr.imag
     b = a2r < 64.0
     m = rest[b]
     rest = rest[~b]
     a2r = a2r[~b]
     if m.size:
-        v = 1.0 / t[m]
+        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)
+            v = 1.0 / t[m]
         w = 0.5 * v * v
         p = w * -2.980227913743311e+33
         p += 5.843584144594727e+31
@@ -3141,7 +3153,8 @@ def _erfcx_f(t):
     rest = rest[~b]
     a2r = a2r[~b]
     if m.size:
-        v = 1.0 / t[m]
+        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)
+            v = 1.0 / t[m]
         w = 0.5 * v * v
         p = w * -3.1983098677287775e+23
         p += 8.200794532637892e+21
@@ -3159,7 +3172,8 @@ def _erfcx_f(t):
     rest = rest[~b]
     a2r = a2r[~b]
     if m.size:
-        v = 1.0 / t[m]
+        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)
+            v = 1.0 / t[m]
         w = 0.5 * v * v
         p = w * 7905853580625.0
         p += -316234143225.0
@@ -3175,7 +3189,8 @@ def _erfcx_f(t):
     rest = rest[~b]
     a2r = a2r[~b]
     if m.size:
-        v = 1.0 / t[m]
+        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)
+            v = 1.0 / t[m]
         w = 0.5 * v * v
         p = w * 34459425.0
         p += -2027025.0
@@ -3187,7 +3202,8 @@ def _erfcx_f(t):
         f[m] = q
     m = rest
     if m.size:
-        v = 1.0 / t[m]
+        with np.errstate(invalid='ignore'):   # NaN t gives NaN (documented)
+            v = 1.0 / t[m]
         w = 0.5 * v * v
         p = w * -10395.0
         p += 945.0
@@ -3424,6 +3440,7 @@ def phi(gamma):
         # Blocks keep every temporary in cache: about 1.5x faster than one pass on 1e6.
         for start in range(0, flat.size, _BLOCK):
             _phi_block(flat[start:start + _BLOCK], out[start:start + _BLOCK])
+    _phi_nan(flat, out)
     if odd.size:
         _odd_values(g.reshape(-1)[odd], np.ones(odd.size), out, odd)
     out = out.reshape(g.shape)
@@ -3820,6 +3837,55 @@ def _partial_1(g, x, prefix):
     return cmath.exp(z) * pre[p] + z * _phi_sum_1(_PP_CL[p], z, t * _PP_IWL[p])
 
 
+def _log_form(g, x):
+    # Phi(gamma, s) = exp(gamma*(s - a) + log(Phi(gamma, a))), a = _NZ0 + 600/Re(gamma), for
+    # 1-d pairs with Re(gamma)*(s - _NZ0) > 690 (the overflow rule of the module docstring:
+    # the integral over [a, s] left out is e^-600 smaller than the rest).
+    a = _NZ0 + 600.0 / g.real
+    base = phi_partial(g, a)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        v = np.exp(g * (x - a) + np.log(base))
+    v.imag[g.imag == 0] = 0.0   # Phi is real for real gamma
+    return v
+
+
+def _phi_nan(g, out):
+    # phi's NaN values (1-d, gamma finite) where its terms overflowed to inf - inf: the log
+    # form of the overflow rule; a NaN anywhere else is a defect (FloatingPointError).
+    m = np.flatnonzero(np.isnan(out))
+    if m.size:
+        gm = g[m]
+        ok = gm.real * (1.0 - _NZ0) > 690.0
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise FloatingPointError(f"{NAME}.phi: NaN at gamma = {complex(gm[i])!r} (a defect "
+                                     "of the generated module; please report it)")
+        out[m] = _log_form(gm, np.ones(m.size))
+
+
+def _overflow_rule(g, x, out):
+    # The overflow rule of the module docstring on 1-d pairs (g finite), out written in
+    # place. Re(gamma)*(s - _NZ0) > 690, s < 1: logarithmic form,
+    # Phi(gamma, s) = exp(gamma*(s - a) + log(Phi(gamma, a))), a = _NZ0 + 600/Re(gamma)
+    # (the integral over [a, s] left out is below e^-600 of the rest); s = 1: phi itself.
+    # Then a NaN anywhere, or an inf outside these pairs, is a defect: FloatingPointError.
+    with np.errstate(invalid="ignore", over="ignore"):
+        far = (g.real * (x - _NZ0) > 690.0) & (x < 1.0)
+        one = (g.real > 690.0) & (x == 1.0)
+    m = np.flatnonzero(far)
+    if m.size:
+        out[m] = _log_form(g[m], x[m])
+    k = np.flatnonzero(one)
+    if k.size:
+        out[k] = phi(g[k])
+    bad = np.isnan(out) | (np.isinf(out) & ~(far | one))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FloatingPointError(f"{NAME}.phi_partial: non-finite value {complex(out[i])!r} at "
+                                 f"gamma = {complex(g[i])!r}, s = {float(x[i])!r} (a defect of "
+                                 "the generated module; please report it)")
+
+
 def phi_partial(gamma, s):
     """Partial DAF Phi(gamma, s) = gamma * int_0^s exp(gamma*(s - xi)) r(xi) dxi.
 
@@ -3829,9 +3895,12 @@ def phi_partial(gamma, s):
     and s broadcast against each other (numpy rules); the result is complex128 of the
     broadcast shape (a scalar for scalars). Phi(gamma, 1) = phi(gamma) and
     Phi(gamma, 0) = 0 exactly. s outside [0, 1] or NaN raises ValueError. Accuracy is
-    verified over the closed left half-plane (|gamma| <= 1e4); NaN gamma gives NaN, and
-    the other odd inputs (None, strings, bool/object/masked arrays: TypeError; infinite
-    gamma: the limits, -r(s) for Re(gamma) < +inf) follow the module docstring's rule.
+    verified against mpmath over the closed left half-plane (|gamma| <= 1e4 for every
+    shape, further for some); on the right half-plane, where |Phi| overflows, the overflow
+    rule of the module docstring applies (+-inf per component, never NaN). NaN gamma
+    gives NaN, and the other odd inputs (None, strings, bool/object/masked arrays:
+    TypeError; infinite gamma: the limits, -r(s) for Re(gamma) < +inf) follow the module
+    docstring's rule.
     """
     g = np.asarray(_numeric(gamma, "phi_partial", "gamma", "iufc"), dtype=np.complex128)
     x = np.asarray(_numeric(s, "phi_partial", "s", "iuf"), dtype=np.float64)
@@ -3858,6 +3927,8 @@ def phi_partial(gamma, s):
         if one.size:   # Phi(gamma, 1) = phi(gamma) exactly: phi itself, on these gammas
             out[one] = phi(gb[one])
         _pp_refine(gb, xs, out)
+        if gf.real.max(initial=0.0) > 690.0 or not np.isfinite(out).all():
+            _overflow_rule(gb, xs, out)   # (rare here: a cheap test first)
         out = out.reshape(shape)
         return out[()] if out.ndim == 0 else out
     out = np.empty(xs.size, dtype=np.complex128)
@@ -3883,6 +3954,7 @@ def phi_partial(gamma, s):
                 sl = slice(start, start + _BLOCK)
                 _partial_block(gb[sl], xs[sl], None, out[sl])
         _pp_refine(gb, xs, out)
+    _overflow_rule(gb, xs, out)
     if odd_g.any():
         where = np.flatnonzero(np.broadcast_to(odd_g, shape).reshape(-1))
         g_odd = np.broadcast_to(g_in, shape).reshape(-1)[where]

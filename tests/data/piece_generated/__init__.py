@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "1de3fc7a7ca213d932e88c9b3a314ac5",
+    "arc_edges.py": "5f087d144a5503065f00d34c69f39099",
 }
 
 __all__ = list(SHAPES)
