@@ -40,7 +40,8 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "_templates", "_ext"]
+# design/: design notes for developers (work in progress), not published
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "_templates", "_ext", "design"]
 templates_path = ["_templates"]
 
 # MyST: the Markdown pages use $...$ only as text, so dollar math stays off; headings get

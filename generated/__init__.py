@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "b983d6cf98935a0b2170eea2f5a01f80",
-    "cosine.py": "7b371483cad2b7d36afc1660f238be1d",
-    "gaussian.py": "a820493cbe79c18b34bd40e51d663684",
-    "half_sine.py": "c17d134f601835f99ad381ed181a6e4e",
-    "poly2.py": "78d5c706fd7ec41c320a8633c4332191",
-    "poly4.py": "d275cb856de014015524e6365dfbdae4",
-    "ramp.py": "0798451e72aa512a2d564b1f0c954fc4",
-    "settlement.py": "656733d92f6c4572a42dd4572bd81a7f",
-    "sin4.py": "9fc4acb22c23c62173dff0af599c0e91",
-    "trapezoid.py": "a344928f1e11b25e918738b3cb0ca435",
-    "triangle.py": "93d22c001abfc0343e3c60712700457c",
+    "circular_arc.py": "a1cb16083c0f1c405b5b4d22348a74d8",
+    "cosine.py": "b02aff6b8c2be55d4497222519460a74",
+    "gaussian.py": "977a1c93f571e72e0e342db23cc4c65d",
+    "half_sine.py": "19a961a62ffad36618925f8df282e5b5",
+    "poly2.py": "706d7356261a0e678b723d06d5663f76",
+    "poly4.py": "744950f497f880a8d605b50ce01f333f",
+    "ramp.py": "06b6b703eb0b959539cb09ec827a9e20",
+    "settlement.py": "2e9fbe39d4d2aafbd4edf55f24e96b57",
+    "sin4.py": "d191124eb3c59a064b72134b0daf6400",
+    "trapezoid.py": "9f1b915fa0971cba4804b6cabc2aa39c",
+    "triangle.py": "65b6e51831d31bcee369cc36f7b80900",
 }
 
 __all__ = list(SHAPES)

@@ -44,10 +44,11 @@ import mpmath
 import numpy as np
 import sympy
 
+from dafgen.codegen.erfcx import _row, _tuple
 from dafgen.codegen.fallback import EPS, Fallback
 from dafgen.codegen.printer import number
 from dafgen.codegen.safe_expr import ShapeError
-from dafgen.codegen.special import AdaptiveExact, _row, _tuple, series_and_check
+from dafgen.codegen.special import AdaptiveExact, series_and_check
 from dafgen.codegen.symbols import xi
 
 SIDE = 2.0            # Taylor cells [i, i+1] x [j, j+1] (times SIDE), 0 <= i, j < GRID

@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "a6b21ec1b5175fbc129094459d928dbc",
-    "gaussian_b10.py": "eb98b3432a9aebc94b9e191eebd54f0f",
-    "gaussian_b20.py": "fe3d4e86f4886985608ab849ba0dd2bd",
+    "flat_gauss_edges.py": "467b7fafb005bbc35e6aeee097b835a4",
+    "gaussian_b10.py": "44d3d06456633cbfc4476cf09d35daef",
+    "gaussian_b20.py": "dd7ae09f4590996b635dcb9ff5ff0c98",
 }
 
 __all__ = list(SHAPES)

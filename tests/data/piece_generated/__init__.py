@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "317b2e204707dd948b9d03a7148b36ff",
+    "arc_edges.py": "a21e38bdfe0ee9bb6a92965e2041cc9f",
 }
 
 __all__ = list(SHAPES)
