@@ -348,3 +348,28 @@ def test_road_march_refuses_a_nan_shape():
             as exc:
         _ = res.event_peak
     _one_line(exc)
+
+
+def test_traverse_warns_of_kmh_speeds_once_at_the_users_line():
+    # issue 19 item 1: speeds over 70 m/s on the road paths, as on Vehicle.pothole; one
+    # warning per call, naming this file (not dafgen's), and none for plausible speeds
+    import warnings
+
+    from dafgen import Profile, models, traverse
+    from dafgen.checks import UnitsWarning
+
+    car = models.car()
+    prof = Profile.from_samples([0.0, 0.5, 1.0], [0.0, -0.01, 0.0])
+    calls = (lambda: traverse(car, prof, np.array([100.0])),
+             lambda: car.traverse(prof, 100.0),
+             lambda: car.pothole("cosine", 0.01, 0.5, 100.0, footprint=0.2))
+    for call in calls:
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            call()
+        units = [w for w in rec if issubclass(w.category, UnitsWarning)]
+        assert len(units) == 1 and "100 km/h is 27.8 m/s" in str(units[0].message)
+        assert units[0].filename == __file__
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnitsWarning)
+        traverse(car, prof, np.array([10.0, 30.0]))

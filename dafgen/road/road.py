@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numbers
 import os
+import sys
 
 import numpy as np
 
@@ -591,6 +592,16 @@ def traverse(vehicle, road, speed, footprint=None, engine="auto", workers=None):
         positive when the tire unloads (wheel load = static_load − F); ``force(t)`` of
         shape batch + t.shape + (m,), times from t = 0 (module docstring).
     """
+    frame = sys._getframe(1)
+    caller = frame.f_globals.get("__name__", "")
+    via_vehicle = caller == "dafgen.vehicle.vehicle"
+    if not (caller.startswith(("dafgen.screening", "dafgen.figures"))
+            or (via_vehicle and frame.f_code.co_name == "pothole")):
+        # the implausible-units warning (issue 19 item 1) for speeds over 70 m/s, naming the
+        # user's line (through Vehicle.traverse one frame further; Vehicle.pothole warned)
+        from dafgen.checks import warn_feature_units
+
+        warn_feature_units(speed=speed, stacklevel=3 if via_vehicle else 2)
     if isinstance(road, PiecewiseProfile):
         road = Road([(0.0, road)])
     if not isinstance(road, Road):
