@@ -217,6 +217,7 @@ def test_cached_references_recomputed(name):
     for i in rng.choice(len(rows), size=4, replace=False):
         gr, gi, s, vr, vi, kg, ks = rows[i]
         v, kg2, ks2 = ref.exact(complex(gr, gi), s)
-        want = mpmath.mpc(mpmath.mpf(vr), mpmath.mpf(vi))
-        assert abs(v - want) <= 1e-20 * abs(v)
+        with mpmath.workdps(40):   # the cached strings have 25 digits: read them at 40
+            want = mpmath.mpc(mpmath.mpf(vr), mpmath.mpf(vi))
+            assert abs(v - want) <= 1e-20 * abs(v)
         assert abs(max(kg2, ks2, 1) / max(kg, ks, 1) - 1) < 1e-3
