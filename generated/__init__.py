@@ -28,17 +28,17 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "circular_arc.py": "a1cb16083c0f1c405b5b4d22348a74d8",
-    "cosine.py": "b02aff6b8c2be55d4497222519460a74",
-    "gaussian.py": "977a1c93f571e72e0e342db23cc4c65d",
-    "half_sine.py": "19a961a62ffad36618925f8df282e5b5",
-    "poly2.py": "706d7356261a0e678b723d06d5663f76",
-    "poly4.py": "744950f497f880a8d605b50ce01f333f",
-    "ramp.py": "06b6b703eb0b959539cb09ec827a9e20",
-    "settlement.py": "2e9fbe39d4d2aafbd4edf55f24e96b57",
-    "sin4.py": "d191124eb3c59a064b72134b0daf6400",
-    "trapezoid.py": "9f1b915fa0971cba4804b6cabc2aa39c",
-    "triangle.py": "65b6e51831d31bcee369cc36f7b80900",
+    "circular_arc.py": "cf15a784c0d947b1bc51432b82b6fe9d",
+    "cosine.py": "e0928ddeed52617ade9950be0db47286",
+    "gaussian.py": "525bd63274a657270449a9df1e55f127",
+    "half_sine.py": "1997ffb1daa259fa058a4508698c68df",
+    "poly2.py": "da746934a58680dea88597a38c4ced8a",
+    "poly4.py": "2b964c76210b4a9d11930ba76ccbf5af",
+    "ramp.py": "c472f50efd532d01306e360db661e415",
+    "settlement.py": "d6b7a03b4bfd841b5c21fa2d5edd9caa",
+    "sin4.py": "e1ddb19da401d2c1200ac8848ed3c874",
+    "trapezoid.py": "a2902c275023373a099be6190401575d",
+    "triangle.py": "9ff7bcd8657596b0f75e49e583803029",
 }
 
 __all__ = list(SHAPES)

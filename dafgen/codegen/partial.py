@@ -455,11 +455,13 @@ def check_points(breakpoints, seed=3):
     return pairs
 
 
-def self_check(module, data, pairs=None, pieces=None, width=None):
+def self_check(module, data, pairs=None, pieces=None, width=None, reference=None):
     """Worst err / (max(1, κ_γ, κ_s) ε) of ``module.phi_partial`` over ``pairs``
-    (``width``: the reference's widest sub-interval, for a narrow Gaussian)."""
+    (``width``: the reference's widest sub-interval, for a narrow Gaussian; ``reference``:
+    the reference class, :class:`Reference` by default — the generator's gate passes
+    :class:`dafgen.codegen.partial_gate.FastReference`, which gives the same doubles)."""
     pairs = pairs or check_points(data.breakpoints)
-    ref = Reference(pieces if pieces is not None else data.pieces_source,
+    ref = (reference or Reference)(pieces if pieces is not None else data.pieces_source,
                     (data.head is not None, not data.tail.analytic), width=width)
     g = np.array([p[0] for p in pairs], dtype=complex)
     s = np.array([p[1] for p in pairs])

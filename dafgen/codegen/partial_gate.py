@@ -214,23 +214,5 @@ def partial_gate(module, data, pairs=None, pieces=None, width=None, reference=Fa
         The worst error in units of max(1, κ) ε; ``inf`` for a NaN, or if
         ``phi_partial(γ, 1) != phi(γ)``.
     """
-    pairs = pairs or partial.check_points(data.breakpoints)
-    ref = reference(pieces if pieces is not None else data.pieces_source,
-                    (data.head is not None, not data.tail.analytic), width=width)
-    g = np.array([p[0] for p in pairs], dtype=complex)
-    s = np.array([p[1] for p in pairs])
-    got = module.phi_partial(g, s)
-    # the small-call path (one pair per call) as well as the array path
-    one = [module.phi_partial(complex(z), float(x)) for z, x in zip(g, s)]
-    if np.any(module.phi_partial(g, 1.0) != module.phi(g)):
-        return math.inf
-    worst = 0.0
-    for z, x, v, w in zip(g, s, got, one):
-        r, kappa = ref(z, x)
-        for val in (v, w):
-            if r == 0:
-                err = 0.0 if val == 0 else math.inf
-            else:
-                err = abs(val - r) / abs(r) / (kappa * partial.EPS)
-            worst = max(worst, err if err == err else math.inf)
-    return worst
+    return partial.self_check(module, data, pairs=pairs, pieces=pieces, width=width,
+                              reference=reference)

@@ -19,9 +19,9 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "flat_gauss_edges.py": "467b7fafb005bbc35e6aeee097b835a4",
-    "gaussian_b10.py": "44d3d06456633cbfc4476cf09d35daef",
-    "gaussian_b20.py": "dd7ae09f4590996b635dcb9ff5ff0c98",
+    "flat_gauss_edges.py": "0d54465065bfac267b538df63c41906f",
+    "gaussian_b10.py": "d3172df2f59b966dd4c551ecfc5a345b",
+    "gaussian_b20.py": "17462c0145e7b455c24724e79245aa70",
 }
 
 __all__ = list(SHAPES)

@@ -17,7 +17,7 @@ SHAPES = (
 )
 
 MANIFEST = {
-    "arc_edges.py": "a21e38bdfe0ee9bb6a92965e2041cc9f",
+    "arc_edges.py": "8020290a7787f4219a883be879e87de9",
 }
 
 __all__ = list(SHAPES)
